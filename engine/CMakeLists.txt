@@ -1,0 +1,5 @@
+# The engine, top to bottom in data-flow order; a module depends only on
+# modules above it (see README.md, Architecture).
+add_subdirectory(core)
+add_subdirectory(sensor)
+add_subdirectory(pipeline)

@@ -1,0 +1,69 @@
+#include "anchoring/cli/cli.h"
+
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "commands.h"
+#include "config.h"
+
+namespace anchoring::cli {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> kCommands = {
+      {"serve", "run the daemon: frames -> percepts -> anchors, with the HTTP API", &ServeFlags, &RunServe},
+  };
+  return kCommands;
+}
+
+int UsageError(const char* command, const std::string& message) {
+  std::cerr << "anchord" << (command ? std::string(" ") + command : "") << ": " << message << "\n"
+            << "Run 'anchord --help' for the commands and their flags.\n";
+  return kExitUsage;
+}
+
+namespace {
+
+void PrintHelp(std::ostream& out) {
+  out << "anchord " ANCHORING_VERSION " - a perceptual-anchoring daemon for home robots\n\n"
+      << "Usage: anchord COMMAND [flags]\n       anchord --help | --version\n\nCommands:\n";
+  for (const Command& c : Commands()) out << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
+  for (const Command& c : Commands()) out << "\n" << "anchord " << c.name << " flags" << c.flags();
+  out << "\nExit codes: 0 ok, 1 runtime failure (missing file or device, port in use), 2 usage error.\n";
+}
+
+}  // namespace
+
+int Main(int argc, char** argv) {
+  if (argc < 2) {
+    PrintHelp(std::cerr);
+    return kExitUsage;
+  }
+  const std::string first = argv[1];
+  if (first == "--help" || first == "-h" || first == "help") {
+    PrintHelp(std::cout);
+    return kExitOk;
+  }
+  if (first == "--version") {
+    std::cout << "anchord " ANCHORING_VERSION "\n";
+    return kExitOk;
+  }
+  for (const Command& command : Commands()) {
+    if (first != command.name) continue;
+    std::vector<std::string> args(argv + 2, argv + argc);
+    po::options_description desc = command.flags();
+    for (const std::string& a : args) {
+      if (a == "--help" || a == "-h") {
+        std::cout << "Usage: anchord " << command.name << " [flags]\n" << command.summary << "\n" << desc;
+        return kExitOk;
+      }
+    }
+    po::variables_map vm;
+    if (Status s = ParseFlags(args, desc, vm); !s.ok()) return UsageError(command.name, s.message());
+    return command.run(vm);
+  }
+  if (first.rfind("-", 0) == 0) return UsageError(nullptr, "unknown flag '" + first + "'");
+  return UsageError(nullptr, "unknown command '" + first + "'");
+}
+
+}  // namespace anchoring::cli

@@ -1,0 +1,34 @@
+// The commands of `anchord`, each a pair of its flags and its body.
+#ifndef ANCHORING_CLI_SRC_COMMANDS_H_
+#define ANCHORING_CLI_SRC_COMMANDS_H_
+
+#include <boost/program_options.hpp>
+#include <vector>
+
+namespace anchoring::cli {
+
+namespace po = boost::program_options;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+struct Command {
+  const char* name;
+  const char* summary;
+  po::options_description (*flags)();
+  int (*run)(const po::variables_map& flags);
+};
+
+/// Every command, in the order --help lists them.
+const std::vector<Command>& Commands();
+
+po::options_description ServeFlags();
+int RunServe(const po::variables_map& flags);
+
+/// Prints "anchord <command>: <message>" and returns kExitUsage.
+int UsageError(const char* command, const std::string& message);
+
+}  // namespace anchoring::cli
+
+#endif  // ANCHORING_CLI_SRC_COMMANDS_H_

@@ -1,0 +1,107 @@
+#include "config.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace anchoring::cli {
+
+namespace {
+
+Status FlagError(const std::string& message, const std::string& field) {
+  return InvalidArgumentError(message).WithDetail("field", field);
+}
+
+// Turns a JSON config object into "--key=value" tokens.
+Result<std::vector<std::string>> ConfigTokens(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return FlagError("cannot open config file '" + path + "'", "config");
+  nlohmann::json doc = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object())
+    return FlagError("config file '" + path + "' is not a JSON object", "config");
+  std::vector<std::string> tokens;
+  for (const auto& [key, value] : doc.items()) {
+    if (key == "config") return FlagError("config file '" + path + "' may not name another config", "config");
+    if (value.is_boolean()) {
+      if (value.get<bool>()) tokens.push_back("--" + key);
+    } else if (value.is_string()) {
+      tokens.push_back("--" + key + "=" + value.get<std::string>());
+    } else if (value.is_number()) {
+      tokens.push_back("--" + key + "=" + value.dump());
+    } else if (value.is_array()) {
+      std::string joined;
+      for (const auto& item : value) {
+        if (!item.is_number() && !item.is_string())
+          return FlagError("config key '" + key + "' must be a list of numbers or strings", key);
+        joined += (joined.empty() ? "" : ",") + (item.is_string() ? item.get<std::string>() : item.dump());
+      }
+      tokens.push_back("--" + key + "=" + joined);
+    } else {
+      return FlagError("config key '" + key + "' has a value of the wrong type", key);
+    }
+  }
+  return tokens;
+}
+
+Status Parse(const std::vector<std::string>& tokens, const po::options_description& desc, po::variables_map& vm,
+             const std::string& origin) {
+  try {
+    po::store(po::command_line_parser(tokens).options(desc).style(po::command_line_style::unix_style ^
+                                                                  po::command_line_style::allow_guessing)
+                  .run(),
+              vm);
+  } catch (const po::unknown_option& e) {
+    std::string name = e.get_option_name();
+    return FlagError("unknown " + std::string(origin == "flag" ? "flag '" + name + "'" : "key '" + name.substr(2) + "' in " + origin),
+                     name);
+  } catch (const po::error_with_option_name& e) {
+    return FlagError(std::string(e.what()) + (origin == "flag" ? "" : " (in " + origin + ")"), e.get_option_name());
+  } catch (const po::error& e) {
+    return FlagError(std::string(e.what()) + (origin == "flag" ? "" : " (in " + origin + ")"), "flags");
+  }
+  return OkStatus();
+}
+
+}  // namespace
+
+Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm) {
+  ANCHORING_RETURN_IF_ERROR(Parse(args, desc, vm, "flag"));
+  if (desc.find_nothrow("config", false) != nullptr && vm.count("config")) {
+    const std::string path = vm["config"].as<std::string>();
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<std::string> tokens, ConfigTokens(path));
+    ANCHORING_RETURN_IF_ERROR(Parse(tokens, desc, vm, "config file '" + path + "'"));
+  }
+  try {
+    po::notify(vm);
+  } catch (const po::error_with_option_name& e) {
+    return FlagError(e.what(), e.get_option_name());
+  } catch (const po::error& e) {
+    return FlagError(e.what(), "flags");
+  }
+  return OkStatus();
+}
+
+Result<Intrinsics> ParseIntrinsics(const std::string& text) {
+  std::istringstream in(text);
+  double values[4];
+  char comma;
+  for (int i = 0; i < 4; ++i) {
+    if (!(in >> values[i]) || !std::isfinite(values[i]) || values[i] <= 0 || (i < 3 && !(in >> comma && comma == ',')))
+      return FlagError("--intrinsics '" + text + "' is not fx,fy,cx,cy (four positive numbers in pixels)",
+                       "intrinsics");
+  }
+  if (!(in >> std::ws).eof())
+    return FlagError("--intrinsics '" + text + "' has more than four numbers", "intrinsics");
+  return Intrinsics{values[0], values[1], values[2], values[3]};
+}
+
+std::string DefaultDataDir() {
+  if (const char* dir = std::getenv("ANCHORD_DATA_DIR"); dir && *dir) return dir;
+  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg) return std::string(xdg) + "/anchord";
+  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.local/share/anchord";
+  return "/var/lib/anchord";
+}
+
+}  // namespace anchoring::cli

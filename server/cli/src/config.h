@@ -1,0 +1,35 @@
+// Flags and the JSON config file, parsed the same way for every command.
+//
+// A config file is a JSON object whose keys are the long flag names without
+// "--" ({"source": "sim", "port": 8080, "loop": true}); it is parsed through
+// the very same option descriptions, so it is validated exactly as flags are.
+// Flags on the command line win over the file's values.
+#ifndef ANCHORING_CLI_SRC_CONFIG_H_
+#define ANCHORING_CLI_SRC_CONFIG_H_
+
+#include <boost/program_options.hpp>
+#include <string>
+#include <vector>
+
+#include "anchoring/core/frame.h"
+#include "anchoring/core/status.h"
+
+namespace anchoring::cli {
+
+namespace po = boost::program_options;
+
+/// Parses `args` against `desc`; when desc has "config" and it is given, also
+/// the JSON file it names. kInvalidArgument naming the flag, key or value
+/// (detail "field"), or the file.
+Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm);
+
+/// "fx,fy,cx,cy" in pixels, all positive. kInvalidArgument otherwise.
+Result<Intrinsics> ParseIntrinsics(const std::string& text);
+
+/// The default data directory: $ANCHORD_DATA_DIR, else $XDG_DATA_HOME/anchord,
+/// else ~/.local/share/anchord.
+std::string DefaultDataDir();
+
+}  // namespace anchoring::cli
+
+#endif  // ANCHORING_CLI_SRC_CONFIG_H_

@@ -1,0 +1,131 @@
+// anchord serve: build the Engine and the Server, run until SIGINT or SIGTERM.
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <pthread.h>
+
+#include "anchoring/core/log.h"
+#include "anchoring/pipeline/engine.h"
+#include "anchoring/pipeline/source_factory.h"
+#include "anchoring/server/server.h"
+#include "commands.h"
+#include "config.h"
+
+namespace anchoring::cli {
+
+namespace {
+
+struct ServeConfig {
+  std::string source;
+  sensor::RecordedSourceOptions recorded;
+  sensor::PlaybackOptions playback;
+  server::ServerOptions server;
+  std::string data_dir;
+  std::string db;
+  LogLevel log_level = LogLevel::kInfo;
+};
+
+Result<LogLevel> ParseLogLevel(const std::string& text) {
+  if (text == "debug") return LogLevel::kDebug;
+  if (text == "info") return LogLevel::kInfo;
+  if (text == "warning") return LogLevel::kWarning;
+  if (text == "error") return LogLevel::kError;
+  return InvalidArgumentError("--log-level '" + text + "' is not debug, info, warning or error");
+}
+
+Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
+  ServeConfig c;
+  c.source = vm["source"].as<std::string>();
+  ANCHORING_ASSIGN_OR_RETURN(c.playback.rate, sensor::Rate::Parse(vm["rate"].as<std::string>()));
+  c.playback.loop = vm.count("loop") > 0;
+  c.recorded.fps = vm["fps"].as<double>();
+  if (!(c.recorded.fps > 0 && c.recorded.fps <= 1000))
+    return InvalidArgumentError("--fps must be in (0, 1000], not " + std::to_string(c.recorded.fps));
+  c.recorded.depth_scale = vm["depth-scale"].as<double>();
+  if (!(c.recorded.depth_scale > 0)) return InvalidArgumentError("--depth-scale must be positive");
+  if (vm.count("intrinsics")) {
+    ANCHORING_ASSIGN_OR_RETURN(Intrinsics k, ParseIntrinsics(vm["intrinsics"].as<std::string>()));
+    c.recorded.intrinsics = k;
+  }
+  const int port = vm["port"].as<int>();
+  if (port < 0 || port > 65535) return InvalidArgumentError("--port must be in [0, 65535], not " + std::to_string(port));
+  c.server.port = static_cast<std::uint16_t>(port);
+  c.server.bind_address = vm["bind"].as<std::string>();
+  c.server.threads = vm["http-threads"].as<int>();
+  if (c.server.threads < 1 || c.server.threads > 64) return InvalidArgumentError("--http-threads must be in [1, 64]");
+  c.server.version = ANCHORING_VERSION;
+  c.data_dir = vm.count("data-dir") ? vm["data-dir"].as<std::string>() : DefaultDataDir();
+  c.db = vm.count("db") ? vm["db"].as<std::string>() : c.data_dir + "/anchord.db";
+  ANCHORING_ASSIGN_OR_RETURN(c.log_level, ParseLogLevel(vm["log-level"].as<std::string>()));
+  return c;
+}
+
+}  // namespace
+
+po::options_description ServeFlags() {
+  po::options_description d;
+  d.add_options()
+      ("source", po::value<std::string>()->required(),
+       "where frames come from (required):\n"
+       "  pcd:PATH[,PATH...]  organized .pcd files or folders\n"
+       "  images:DIR  TUM RGB-D or PCL TIFF image pairs\n"
+       "  detections:DIR  KIT bimacs 3d_objects JSON\n"
+       "  openni2[:DEVICE]  live Asus Xtion / Kinect")
+      ("rate", po::value<std::string>()->default_value("realtime"),
+       "playback of recorded sources: realtime, max, or frames per second")
+      ("loop", "replay a recorded source from its start when it ends")
+      ("fps", po::value<double>()->default_value(30.0), "frame rate of recordings whose file names carry no time")
+      ("intrinsics", po::value<std::string>(), "fx,fy,cx,cy in pixels; overrides what the source reads or estimates")
+      ("depth-scale", po::value<double>()->default_value(5000.0), "TUM depth PNG units per metre")
+      ("port", po::value<int>()->default_value(8080), "HTTP port (0 picks a free one)")
+      ("bind", po::value<std::string>()->default_value("127.0.0.1"), "address to listen on")
+      ("http-threads", po::value<int>()->default_value(1), "threads serving HTTP")
+      ("data-dir", po::value<std::string>(), "where anchord keeps its files (default $XDG_DATA_HOME/anchord)")
+      ("db", po::value<std::string>(), "the SQLite history database (default DATA_DIR/anchord.db)")
+      ("log-level", po::value<std::string>()->default_value("info"), "debug, info, warning or error")
+      ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
+  return d;
+}
+
+int RunServe(const po::variables_map& vm) {
+  Result<ServeConfig> parsed = ServeConfigFrom(vm);
+  if (!parsed.ok()) return UsageError("serve", parsed.status().message());
+  const ServeConfig& config = *parsed;
+  SetLogLevel(config.log_level);
+
+  // Block the stop signals before any thread starts, so that every thread
+  // inherits the mask and only sigwait() below receives them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  Result<std::unique_ptr<sensor::FrameSource>> source = pipeline::MakeFrameSource(config.source, config.recorded);
+  if (!source.ok()) return UsageError("serve", source.status().message());
+  SystemClock clock;
+  Result<std::unique_ptr<pipeline::Engine>> engine =
+      pipeline::Engine::Open(std::move(source).value(), pipeline::EngineOptions{config.playback, true}, clock);
+  if (!engine.ok()) {
+    std::cerr << "anchord serve: " << engine.status().message() << "\n";
+    return kExitFailure;
+  }
+  server::Server http(config.server, **engine);
+  if (Status s = http.Start(); !s.ok()) {
+    std::cerr << "anchord serve: " << s.message() << "\n";
+    return kExitFailure;
+  }
+  LOG_INFO << "anchord " << ANCHORING_VERSION << " source=" << (*engine)->status().source << " db=" << config.db;
+  (*engine)->Start();
+
+  int signal_number = 0;
+  sigwait(&stop_signals, &signal_number);
+  LOG_INFO << "received " << (signal_number == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping";
+  http.Stop();
+  (*engine)->Stop();
+  LOG_INFO << "stopped";
+  return kExitOk;
+}
+
+}  // namespace anchoring::cli

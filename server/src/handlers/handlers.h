@@ -1,0 +1,22 @@
+// The API's handlers: each is one line of glue over the Engine's queries and
+// json_codec (userver style); none touches a socket.
+#ifndef ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
+#define ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
+
+#include <nlohmann/json.hpp>
+
+#include "anchoring/pipeline/engine.h"
+#include "anchoring/server/server.h"
+#include "router.h"
+
+namespace anchoring::server {
+
+/// GET /api/v1/health
+Result<nlohmann::json> GetHealth(const ApiRequest& request, const pipeline::Engine& engine, const std::string& version);
+
+/// Registers every route of the API on `router`.
+void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);
+
+}  // namespace anchoring::server
+
+#endif  // ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_

@@ -1,0 +1,103 @@
+#include "http_session.h"
+
+#include <boost/asio/dispatch.hpp>
+
+#include "anchoring/core/log.h"
+
+namespace anchoring::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+
+namespace {
+constexpr std::uint32_t kHeaderLimit = 16 * 1024;
+}
+
+std::string SharedState::NextRequestId() {
+  // splitmix64 of (seed + counter): unique per request, unguessable enough for logs.
+  std::uint64_t z = id_seed + 0x9E3779B97F4A7C15ull * (requests.fetch_add(1) + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  char buf[9];
+  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(z & 0xffffffffu));
+  return buf;
+}
+
+HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<SharedState> state)
+    : stream_(std::move(socket)), state_(std::move(state)) {}
+
+void HttpSession::Run() {
+  net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
+}
+
+void HttpSession::DoRead() {
+  parser_.emplace();
+  parser_->header_limit(kHeaderLimit);
+  parser_->body_limit(state_->options.body_limit);
+  stream_.expires_after(std::chrono::seconds(state_->options.read_timeout_s));
+  http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
+}
+
+void HttpSession::OnRead(beast::error_code ec, std::size_t) {
+  if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::operation_aborted ||
+      ec == net::error::connection_reset || ec == net::error::eof)
+    return DoClose();
+  const std::string request_id = state_->NextRequestId();
+  if (ec == http::error::body_limit) {
+    return Reply(Router::ErrorResponse(ResourceExhaustedError("the request body is over the limit of " +
+                                                              std::to_string(state_->options.body_limit) + " bytes")
+                                           .WithDetail("limit", std::to_string(state_->options.body_limit)),
+                                       request_id),
+                 11, /*keep_alive=*/false);
+  }
+  if (ec == http::error::header_limit) {
+    return Reply(Router::ErrorResponse(ResourceExhaustedError("the request headers are over the limit of " +
+                                                              std::to_string(kHeaderLimit) + " bytes")
+                                           .WithDetail("limit", std::to_string(kHeaderLimit)),
+                                       request_id),
+                 11, false);
+  }
+  if (ec) {
+    return Reply(Router::ErrorResponse(InvalidArgumentError("malformed HTTP request: " + ec.message()), request_id),
+                 11, false);
+  }
+  http::request<http::string_body> request = parser_->release();
+  ApiRequest api;
+  api.method = std::string(request.method_string());
+  api.request_id = request_id;
+  api.body = std::move(request.body());
+  Status parsed = ParseTarget(std::string_view(request.target().data(), request.target().size()), api.path, api.query);
+  const ApiResponse response = parsed.ok() ? state_->router.Dispatch(std::move(api))
+                                           : Router::ErrorResponse(parsed, request_id);
+  LOG_DEBUG << request_id << " " << request.method_string() << " " << request.target() << " -> " << response.status;
+  Reply(response, request.version(), request.keep_alive());
+}
+
+void HttpSession::Reply(const ApiResponse& api, unsigned version, bool keep_alive) {
+  response_ = {};
+  response_.version(version);
+  response_.result(static_cast<http::status>(api.status));
+  response_.set(http::field::server, "anchord/" + state_->options.version);
+  response_.set(http::field::content_type, api.content_type);
+  response_.set(http::field::cache_control, "no-store");
+  for (const auto& [name, value] : api.headers) response_.set(name, value);
+  response_.body() = api.body;
+  response_.keep_alive(keep_alive);
+  response_.prepare_payload();
+  http::async_write(stream_, response_,
+                    beast::bind_front_handler(&HttpSession::OnWrite, shared_from_this(), !keep_alive));
+}
+
+void HttpSession::OnWrite(bool close, beast::error_code ec, std::size_t) {
+  if (ec || close) return DoClose();
+  DoRead();
+}
+
+void HttpSession::DoClose() {
+  beast::error_code ec;
+  stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ec);
+}
+
+}  // namespace anchoring::server

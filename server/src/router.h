@@ -1,0 +1,71 @@
+// Router: (method, path pattern) -> handler, and the one function that turns a
+// handler's Result<json> into a status code and body.
+//
+// Patterns are literal segments and {name} captures: "/api/v1/anchors/{anchor_id}".
+// Unknown paths answer 404 NOT_FOUND, known paths with another method 405 with
+// an Allow header, both in the JSON error shape. A handler that throws answers
+// 500 INTERNAL; the exception text goes to the log, never to the client.
+// Routes are added before serving; Dispatch() is then const and thread-safe.
+#ifndef ANCHORING_SERVER_SRC_ROUTER_H_
+#define ANCHORING_SERVER_SRC_ROUTER_H_
+
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "anchoring/core/status.h"
+
+namespace anchoring::server {
+
+struct ApiRequest {
+  std::string method;                         // "GET", "POST", ...
+  std::string path;                           // decoded, without the query
+  std::map<std::string, std::string> params;  // {name} captures
+  std::map<std::string, std::string> query;   // decoded query parameters
+  std::string body;
+  std::string request_id;
+};
+
+struct ApiResponse {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+};
+
+using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
+
+/// Splits "/a/b?x=1&y=%20" into a decoded path and query. kInvalidArgument for
+/// bad percent-encoding, a NUL, or a ".." segment (no path escapes anywhere).
+Status ParseTarget(std::string_view target, std::string& path, std::map<std::string, std::string>& query);
+
+class Router {
+ public:
+  void Add(std::string method, std::string pattern, Handler handler);
+
+  /// True when some route's pattern matches `path` (any method).
+  bool Matches(const std::string& path) const;
+
+  /// Routes one request; request.path and query must be parsed already.
+  ApiResponse Dispatch(ApiRequest request) const;
+
+  /// The response for a failed Status, in the JSON error shape.
+  static ApiResponse ErrorResponse(const Status& status, const std::string& request_id);
+
+ private:
+  struct Route {
+    std::string method;
+    std::vector<std::string> segments;  // "{name}" marks a capture
+    Handler handler;
+  };
+  static bool Match(const Route& route, const std::vector<std::string>& segments,
+                    std::map<std::string, std::string>* params);
+  std::vector<Route> routes_;
+};
+
+}  // namespace anchoring::server
+
+#endif  // ANCHORING_SERVER_SRC_ROUTER_H_

@@ -1,0 +1,27 @@
+// What every session shares: the routes, the options and the request counter.
+// Immutable after Server::Start() but for the atomic counter; thread-safe.
+#ifndef ANCHORING_SERVER_SRC_SHARED_STATE_H_
+#define ANCHORING_SERVER_SRC_SHARED_STATE_H_
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "anchoring/server/server.h"
+#include "router.h"
+
+namespace anchoring::server {
+
+struct SharedState {
+  ServerOptions options;
+  Router router;
+  std::uint64_t id_seed = 0;
+  std::atomic<std::uint64_t> requests{0};
+
+  /// A fresh 8-hex-digit request id, for the error body and the log.
+  std::string NextRequestId();
+};
+
+}  // namespace anchoring::server
+
+#endif  // ANCHORING_SERVER_SRC_SHARED_STATE_H_

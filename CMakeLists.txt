@@ -27,6 +27,7 @@ set(ANCHORING_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 
 add_subdirectory(engine)
 add_subdirectory(server)
+add_subdirectory(clients/cpp)
 if(ANCHORING_BUILD_TESTS)
   enable_testing()
   find_package(GTest 1.12 REQUIRED)

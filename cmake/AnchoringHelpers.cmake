@@ -9,7 +9,8 @@ function(anchoring_add_library name)
     PUBLIC  ${CMAKE_CURRENT_SOURCE_DIR}/include
     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(anchoring_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
-  target_compile_options(anchoring_${name} PRIVATE -Wall -Wextra -Wpedantic)
+  # -Wno-restrict: GCC 12 false positives inside libstdc++ string concatenation at -O3 (GCC PR 105329).
+  target_compile_options(anchoring_${name} PRIVATE -Wall -Wextra -Wpedantic -Wno-restrict)
 endfunction()
 
 # anchoring_add_test(name SRCS ... DEPS ... LABEL unit|api|smoke|slow)

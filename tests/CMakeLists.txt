@@ -1,1 +1,7 @@
-
+# Tests mirror the source tree. Labels: unit, api, smoke (and slow).
+# Tests that read ../shared/data skip, saying so, when it is absent.
+add_subdirectory(testing)
+add_subdirectory(engine/core)
+add_subdirectory(engine/sensor)
+add_subdirectory(server)
+add_subdirectory(smoke)

@@ -54,6 +54,7 @@ Status Parse(const std::vector<std::string>& tokens, const po::options_descripti
               vm);
   } catch (const po::unknown_option& e) {
     std::string name = e.get_option_name();
+    name = name.substr(0, name.find('='));  // "--colour=red" names the key "colour"
     return FlagError("unknown " + std::string(origin == "flag" ? "flag '" + name + "'" : "key '" + name.substr(2) + "' in " + origin),
                      name);
   } catch (const po::error_with_option_name& e) {

@@ -11,12 +11,15 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "anchoring/core/time.h"
 
 namespace anchoring {
+
+struct FrameTruth;  // ground_truth.h
 
 /// Pinhole intrinsics in pixels. Defaults are the Asus Xtion / Kinect v1
 /// factory values that OpenNI reports at 640x480.
@@ -60,6 +63,7 @@ struct Frame {
   std::vector<Eigen::Vector3f> points;  // width * height, row-major; NaN = no depth
   std::vector<Rgb8> colors;             // width * height, row-major
   std::vector<Detection> detections;    // from an external detector; empty for RGB-D
+  std::shared_ptr<const FrameTruth> truth;  // set by the simulator only (ground_truth.h)
 
   bool organized() const { return width > 0 && height > 0; }
   std::size_t pixel_count() const { return static_cast<std::size_t>(width) * height; }

@@ -1,0 +1,44 @@
+# Shared helpers for the smoke tests. Source it; $ANCHORD is the binary.
+set -u
+fail() { echo "FAIL: $*" >&2; exit 1; }
+skip() { echo "SKIP: $*"; exit 77; }
+
+# start_daemon LOG ARGS...: starts anchord serve on a free loopback port,
+# waits until it logs the port, and sets PID and PORT.
+start_daemon() {
+  local log=$1; shift
+  "$ANCHORD" serve --port 0 "$@" >"$log" 2>&1 &
+  PID=$!
+  for _ in $(seq 100); do
+    PORT=$(sed -n 's|.*serving http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$log" | head -n1)
+    [ -n "$PORT" ] && return 0
+    kill -0 "$PID" 2>/dev/null || { cat "$log" >&2; fail "anchord exited before serving"; }
+    sleep 0.1
+  done
+  cat "$log" >&2
+  fail "anchord did not start serving within 10 s"
+}
+
+# stop_daemon SIGNAL: sends the signal and checks anchord exits 0 within 1 s.
+stop_daemon() {
+  local start=$(date +%s%N)
+  kill -"$1" "$PID"
+  for _ in $(seq 100); do
+    if ! kill -0 "$PID" 2>/dev/null; then
+      wait "$PID"; local rc=$?
+      local ms=$(( ($(date +%s%N) - start) / 1000000 ))
+      [ "$rc" -eq 0 ] || fail "anchord exited $rc after SIG$1"
+      [ "$ms" -le 1000 ] || fail "anchord took $ms ms to stop on SIG$1 (limit 1000)"
+      echo "stopped on SIG$1 in $ms ms"
+      return 0
+    fi
+    sleep 0.02
+  done
+  kill -9 "$PID"
+  fail "anchord did not stop within 2 s of SIG$1"
+}
+
+# json_get URL FIELD: prints one top-level field of a JSON response.
+json_get() {
+  curl -sf "$1" | python3 -c "import json,sys; v=json.load(sys.stdin)['$2']; print(v)"
+}

@@ -40,5 +40,5 @@ stop_daemon() {
 
 # json_get URL FIELD: prints one top-level field of a JSON response.
 json_get() {
-  curl -sf "$1" | python3 -c "import json,sys; v=json.load(sys.stdin)['$2']; print(v)"
+  curl -sf "$1" | jq -r ".$2"
 }

@@ -1,0 +1,210 @@
+#include "anchoring/anchors/anchorer.h"
+
+#include <algorithm>
+#include <tuple>
+
+#include "anchoring/anchors/matching.h"
+#include "anchoring/core/status.h"
+
+namespace anchoring::anchors {
+
+std::string MakeSymbol(const std::string& category, std::uint64_t number) {
+  std::string symbol = category.empty() ? "object" : category;
+  std::replace(symbol.begin(), symbol.end(), '_', '-');
+  std::replace(symbol.begin(), symbol.end(), ' ', '-');
+  return symbol + "-" + std::to_string(number);
+}
+
+Anchorer::Anchorer(AnchorerOptions options, std::vector<std::unique_ptr<VolatileAttributeExtractor>> extra)
+    : options_(options), extra_attributes_(std::move(extra)), snapshot_(std::make_shared<AnchorSet>()) {
+  ANCHORING_THROW_UNLESS(options_.th_obj > 0 && options_.th_obj < 1, options_.th_obj);
+  ANCHORING_THROW_UNLESS(options_.th_pos > 0 && options_.th_pos < 1, options_.th_pos);
+  ANCHORING_THROW_UNLESS(options_.lifespan > Duration::zero(), options_.lifespan.count());
+  ANCHORING_THROW_UNLESS(options_.samples_in_memory > 0, options_.samples_in_memory);
+}
+
+void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, AnchorDelta& delta) {
+  ++anchor.observations;
+  anchor.last_seen = stamp;
+  anchor.lifespan_left = options_.lifespan;
+  anchor.state = AnchorState::kActive;
+  if (!anchor.confirmed && stamp - anchor.created >= options_.confirm_after) anchor.confirmed = true;
+  if (!percept.categories.empty()) {
+    // Running mean of each category's probability over the observations that
+    // carried categories; categories a percept does not list count as 0.
+    std::map<std::string, double> seen;
+    for (const CategoryScore& c : percept.categories) seen[c.category] += c.probability;
+    const double n = static_cast<double>(++anchor.category_observations);
+    for (auto& [category, p] : anchor.category_distribution) {
+      const auto it = seen.find(category);
+      p += ((it == seen.end() ? 0.0 : it->second) - p) / n;
+    }
+    for (const auto& [category, p] : seen)
+      if (!anchor.category_distribution.count(category)) anchor.category_distribution[category] = p / n;
+    const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
+                                       [](const auto& a, const auto& b) { return a.second < b.second; });
+    anchor.category = best->first;
+    anchor.confidence = best->second;
+  }
+  auto append = [&](const std::string& name, std::vector<float> values) {
+    std::deque<Sample>& series = anchor.volatile_attributes[name];
+    series.push_back(Sample{stamp, values});
+    while (series.size() > options_.samples_in_memory) series.pop_front();
+    delta.samples.push_back({anchor.anchor_id, name, Sample{stamp, std::move(values)}});
+  };
+  append(kPositionAttribute, {percept.position.x(), percept.position.y(), percept.position.z()});
+  for (const auto& extractor : extra_attributes_) {
+    if (auto values = extractor->Extract(percept)) append(extractor->name(), std::move(*values));
+  }
+}
+
+AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
+  const Time stamp = percepts.stamp;
+  const Duration elapsed = last_stamp_ && stamp > *last_stamp_ ? stamp - *last_stamp_ : Duration::zero();
+  last_stamp_ = stamp;
+  AnchorDelta delta;
+  delta.stamp = stamp;
+  std::vector<bool> updated(anchors_.size(), false);
+  auto index_of = [&](const AnchorId& id) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < anchors_.size(); ++i)
+      if (anchors_[i].anchor_id == id) return i;
+    return std::nullopt;
+  };
+  auto event = [&](EventKind kind, const Anchor& a, std::map<std::string, std::string> details = {}) {
+    delta.events.push_back({kind, a.anchor_id, stamp, std::move(details)});
+  };
+
+  // 1. Track: percepts whose tracker is bound to an anchor.
+  std::vector<const Percept*> unmatched;
+  for (const Percept& p : percepts.percepts) {
+    const auto bound = p.track ? track_to_anchor_.find(*p.track) : track_to_anchor_.end();
+    const std::optional<std::size_t> i = bound != track_to_anchor_.end() ? index_of(bound->second) : std::nullopt;
+    if (!i || updated[*i]) {
+      unmatched.push_back(&p);
+      continue;
+    }
+    Observe(anchors_[*i], p, stamp, delta);
+    updated[*i] = true;
+    event(EventKind::kTrack, anchors_[*i]);
+  }
+
+  // 2. Match the rest by Eq. 1 and Eq. 2 against anchors not updated yet.
+  struct Candidate {
+    double score;
+    std::size_t percept, anchor;
+  };
+  std::vector<Candidate> candidates;
+  for (std::size_t pi = 0; pi < unmatched.size(); ++pi) {
+    const Percept& p = *unmatched[pi];
+    for (std::size_t ai = 0; ai < anchors_.size(); ++ai) {
+      if (updated[ai]) continue;
+      const Anchor& a = anchors_[ai];
+      const double d_obj = CategoryMatch(p.top_category(), p.top_probability(), a.category, a.confidence);
+      const double d_pos = PositionMatch(p.position, a.last_position());
+      if (d_obj > options_.th_obj || d_pos > options_.th_pos) candidates.push_back({d_obj + d_pos, pi, ai});
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::vector<std::optional<std::size_t>> match(unmatched.size());
+  std::vector<bool> taken(anchors_.size(), false);
+  for (const Candidate& c : candidates) {
+    if (match[c.percept]) continue;
+    if (options_.assignment == AnchorerOptions::Assignment::kOneToOne && taken[c.anchor]) continue;
+    match[c.percept] = c.anchor;
+    taken[c.anchor] = true;
+  }
+
+  // 3. Re-acquire matched anchors; acquire new ones for the rest.
+  std::vector<Anchor> acquired;
+  for (std::size_t pi = 0; pi < unmatched.size(); ++pi) {
+    const Percept& p = *unmatched[pi];
+    if (match[pi]) {
+      Anchor& a = anchors_[*match[pi]];
+      const bool first_this_frame = !updated[*match[pi]];
+      Observe(a, p, stamp, delta);
+      updated[*match[pi]] = true;
+      if (p.track) {
+        if (a.track && *a.track != *p.track) track_to_anchor_.erase(*a.track);
+        a.track = p.track;
+        track_to_anchor_[*p.track] = a.anchor_id;
+      }
+      if (first_this_frame) event(EventKind::kReacquire, a);
+      continue;
+    }
+    Anchor a;
+    const std::string category = p.categories.empty() ? "object" : p.top_category();
+    a.anchor_id = AnchorId(MakeSymbol(category, ++counters_[category]));
+    a.category = category;
+    a.created = stamp;
+    Observe(a, p, stamp, delta);
+    if (p.track) {
+      a.track = p.track;
+      track_to_anchor_[*p.track] = a.anchor_id;
+    }
+    event(EventKind::kAcquire, a);
+    acquired.push_back(std::move(a));
+  }
+
+  // 4. Lifespans of the anchors nobody updated.
+  std::vector<bool> erase(anchors_.size(), false), became_lost(anchors_.size(), false);
+  for (std::size_t ai = 0; ai < anchors_.size(); ++ai) {
+    Anchor& a = anchors_[ai];
+    if (updated[ai] || a.state == AnchorState::kLost) continue;
+    a.lifespan_left -= elapsed;
+    if (a.lifespan_left > Duration::zero()) continue;
+    if (a.track) track_to_anchor_.erase(*a.track);
+    a.track.reset();
+    if (a.confirmed && !options_.delete_confirmed) {
+      a.state = AnchorState::kLost;
+      a.lifespan_left = Duration::zero();
+      became_lost[ai] = true;
+      event(EventKind::kLost, a);
+    } else {
+      event(EventKind::kDelete, a);
+      erase[ai] = true;
+    }
+  }
+
+  for (std::size_t ai = 0; ai < anchors_.size(); ++ai)
+    if (updated[ai] || erase[ai] || became_lost[ai]) {
+      Anchor copy = anchors_[ai];
+      copy.volatile_attributes.clear();
+      delta.changed.push_back(std::move(copy));
+    }
+  std::vector<Anchor> kept;
+  kept.reserve(anchors_.size() + acquired.size());
+  for (std::size_t ai = 0; ai < anchors_.size(); ++ai)
+    if (!erase[ai]) kept.push_back(std::move(anchors_[ai]));
+  for (Anchor& a : acquired) {
+    Anchor copy = a;
+    copy.volatile_attributes.clear();
+    delta.changed.push_back(std::move(copy));
+    kept.push_back(std::move(a));
+  }
+  anchors_ = std::move(kept);
+  Publish(stamp);
+  return delta;
+}
+
+void Anchorer::Publish(Time stamp) {
+  auto set = std::make_shared<AnchorSet>();
+  set->stamp = stamp;
+  set->anchors = anchors_;
+  std::sort(set->anchors.begin(), set->anchors.end(),
+            [](const Anchor& a, const Anchor& b) { return a.anchor_id < b.anchor_id; });
+  snapshot_ = std::move(set);
+}
+
+void Anchorer::Restore(std::vector<Anchor> anchors, std::map<std::string, std::uint64_t> symbol_counters) {
+  anchors_ = std::move(anchors);
+  for (Anchor& a : anchors_) {
+    a.state = AnchorState::kLost;
+    a.track.reset();
+  }
+  counters_ = std::move(symbol_counters);
+  track_to_anchor_.clear();
+  Publish(last_stamp_.value_or(Time{}));
+}
+
+}  // namespace anchoring::anchors

@@ -1,0 +1,500 @@
+#include "anchoring/history/store.h"
+
+#include <nlohmann/json.hpp>
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <unordered_map>
+
+#include "anchoring/core/log.h"
+#include "sqlite.h"
+
+namespace anchoring::history {
+
+namespace {
+
+using anchors::Anchor;
+using anchors::AnchorDelta;
+
+using anchors::EventKind;
+
+std::int64_t Micros(Time t) { return t.time_since_epoch().count(); }
+Time FromMicros(std::int64_t us) { return Time(Duration(us)); }
+
+std::string DistributionJson(const std::map<std::string, double>& d) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, v] : d) j[k] = v;
+  return j.dump();
+}
+
+std::map<std::string, double> ParseDistribution(const std::string& text) {
+  std::map<std::string, double> d;
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_object())
+    for (const auto& [k, v] : j.items())
+      if (v.is_number()) d[k] = v.get<double>();
+  return d;
+}
+
+// "coffee-mug-12" -> 12; 0 when the symbol has no number.
+std::uint64_t SymbolNumber(const std::string& symbol) {
+  const std::size_t dash = symbol.rfind('-');
+  if (dash == std::string::npos) return 0;
+  try {
+    return std::stoull(symbol.substr(dash + 1));
+  } catch (...) {
+    return 0;
+  }
+}
+
+const char* kAnchorColumns =
+    "anchor_key, anchor_id, category, confidence, category_distribution, state, confirmed, observations, created, "
+    "last_seen, deleted_at";
+
+AnchorRecord ReadAnchor(const Statement& s) {
+  AnchorRecord r;
+  r.anchor.anchor_id = AnchorId(s.Text(1));
+  r.anchor.category = s.Text(2);
+  r.anchor.confidence = s.Real(3);
+  r.anchor.category_distribution = ParseDistribution(s.Text(4));
+  r.state = s.Text(5);
+  r.anchor.state = r.state == "lost" ? anchors::AnchorState::kLost : anchors::AnchorState::kActive;
+  r.anchor.confirmed = s.Int(6) != 0;
+  r.anchor.observations = static_cast<std::uint64_t>(s.Int(7));
+  r.anchor.created = FromMicros(s.Int(8));
+  r.anchor.last_seen = FromMicros(s.Int(9));
+  if (!s.IsNull(10)) r.deleted_at = FromMicros(s.Int(10));
+  return r;
+}
+
+}  // namespace
+
+const std::vector<std::pair<int, std::string>>& Migrations();  // migrations.cc, generated
+
+struct Store::Impl {
+  StoreOptions options;
+  Database writer_db;
+  Database reader_db;
+  mutable std::mutex reader_mutex;
+  int schema_version = 0;
+
+  // Writer thread state.
+  std::mutex queue_mutex;
+  std::condition_variable queue_changed;
+  std::deque<AnchorDelta> queue;
+  std::uint64_t appended = 0, committed = 0;
+  bool stopping = false;
+  int flush_waiters = 0;
+  Status last_error;
+  StoreStats stats;
+  std::thread writer;
+
+  // Writer-only caches.
+  std::unordered_map<std::string, std::int64_t> anchor_keys;
+  std::unordered_map<std::string, std::pair<std::string, double>> last_static;  // category, confidence
+  std::map<std::string, std::uint64_t> counters;
+  Statement upsert_anchor, insert_position, insert_sample, insert_event, insert_attribute, delete_anchor,
+      upsert_counter;
+
+  Status PrepareWriter() {
+    ANCHORING_RETURN_IF_ERROR(upsert_anchor.Prepare(writer_db, R"sql(
+      INSERT INTO anchors (anchor_id, category, confidence, category_distribution, state, confirmed, observations,
+                           created, last_seen)
+      VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)
+      ON CONFLICT (anchor_id) DO UPDATE SET category = ?2, confidence = ?3, category_distribution = ?4, state = ?5,
+        confirmed = ?6, observations = ?7, last_seen = ?9, deleted_at = NULL
+      RETURNING anchor_key)sql"));
+    ANCHORING_RETURN_IF_ERROR(insert_position.Prepare(
+        writer_db, "INSERT OR REPLACE INTO positions (anchor_key, t, x, y, z) VALUES (?1, ?2, ?3, ?4, ?5)"));
+    ANCHORING_RETURN_IF_ERROR(insert_sample.Prepare(
+        writer_db, "INSERT OR REPLACE INTO samples (anchor_key, attribute, t, value) VALUES (?1, ?2, ?3, ?4)"));
+    ANCHORING_RETURN_IF_ERROR(insert_event.Prepare(
+        writer_db, "INSERT INTO events (t, kind, anchor_id, details) VALUES (?1, ?2, ?3, ?4)"));
+    ANCHORING_RETURN_IF_ERROR(insert_attribute.Prepare(
+        writer_db,
+        "INSERT OR REPLACE INTO attribute_values (anchor_key, t, attribute, value) VALUES (?1, ?2, ?3, ?4)"));
+    ANCHORING_RETURN_IF_ERROR(delete_anchor.Prepare(
+        writer_db, "UPDATE anchors SET state = 'deleted', deleted_at = ?2, last_seen = MAX(last_seen, ?2) "
+                   "WHERE anchor_id = ?1"));
+    ANCHORING_RETURN_IF_ERROR(upsert_counter.Prepare(
+        writer_db, "INSERT INTO symbol_counters (category, value) VALUES (?1, ?2) "
+                   "ON CONFLICT (category) DO UPDATE SET value = MAX(value, ?2)"));
+    return OkStatus();
+  }
+
+  Status WriteAnchor(const Anchor& a, Time t) {
+    upsert_anchor.Bind(1, a.anchor_id.value());
+    upsert_anchor.Bind(2, a.category);
+    upsert_anchor.Bind(3, a.confidence);
+    upsert_anchor.Bind(4, DistributionJson(a.category_distribution));
+    upsert_anchor.Bind(5, std::string_view(anchors::AnchorStateName(a.state)));
+    upsert_anchor.Bind(6, static_cast<std::int64_t>(a.confirmed));
+    upsert_anchor.Bind(7, static_cast<std::int64_t>(a.observations));
+    upsert_anchor.Bind(8, Micros(a.created));
+    upsert_anchor.Bind(9, Micros(a.last_seen));
+    Status status;
+    if (upsert_anchor.Step(&status)) anchor_keys[a.anchor_id.value()] = upsert_anchor.Int(0);
+    upsert_anchor.Reset();
+    ANCHORING_RETURN_IF_ERROR(status);
+    // Static attribute values are recorded when they change.
+    auto& last = last_static[a.anchor_id.value()];
+    const std::int64_t key = anchor_keys[a.anchor_id.value()];
+    if (last.first != a.category) {
+      insert_attribute.Bind(1, key);
+      insert_attribute.Bind(2, Micros(t));
+      insert_attribute.Bind(3, std::string_view("category"));
+      insert_attribute.Bind(4, a.category);
+      ANCHORING_RETURN_IF_ERROR(insert_attribute.Run());
+    }
+    if (std::abs(last.second - a.confidence) > 0.01) {  // 1% steps keep the table small
+      insert_attribute.Bind(1, key);
+      insert_attribute.Bind(2, Micros(t));
+      insert_attribute.Bind(3, std::string_view("confidence"));
+      insert_attribute.Bind(4, std::to_string(a.confidence));
+      ANCHORING_RETURN_IF_ERROR(insert_attribute.Run());
+      last.second = a.confidence;
+    }
+    last.first = a.category;
+    return OkStatus();
+  }
+
+  Status WriteDelta(const AnchorDelta& d) {
+    for (const Anchor& a : d.changed) ANCHORING_RETURN_IF_ERROR(WriteAnchor(a, d.stamp));
+    for (const AnchorDelta::NewSample& s : d.samples) {
+      const auto key = anchor_keys.find(s.anchor_id.value());
+      if (key == anchor_keys.end()) continue;  // an anchor the delta did not describe: nothing to attach to
+      if (s.attribute == anchors::kPositionAttribute && s.sample.values.size() == 3) {
+        insert_position.Bind(1, key->second);
+        insert_position.Bind(2, Micros(s.sample.stamp));
+        insert_position.Bind(3, static_cast<double>(s.sample.values[0]));
+        insert_position.Bind(4, static_cast<double>(s.sample.values[1]));
+        insert_position.Bind(5, static_cast<double>(s.sample.values[2]));
+        ANCHORING_RETURN_IF_ERROR(insert_position.Run());
+      } else {
+        insert_sample.Bind(1, key->second);
+        insert_sample.Bind(2, s.attribute);
+        insert_sample.Bind(3, Micros(s.sample.stamp));
+        insert_sample.Bind(4, nlohmann::json(s.sample.values).dump());
+        ANCHORING_RETURN_IF_ERROR(insert_sample.Run());
+      }
+      ++stats.samples_written;
+    }
+    for (const anchors::AnchorEvent& e : d.events) {
+      if (e.kind == EventKind::kTrack && !options.record_track_events) continue;
+      nlohmann::json details = nlohmann::json::object();
+      for (const auto& [k, v] : e.details) details[k] = v;
+      insert_event.Bind(1, Micros(e.stamp));
+      insert_event.Bind(2, std::string_view(anchors::EventKindName(e.kind)));
+      insert_event.Bind(3, e.anchor_id.value());
+      insert_event.Bind(4, details.dump());
+      ANCHORING_RETURN_IF_ERROR(insert_event.Run());
+      ++stats.events_written;
+      if (e.kind == EventKind::kDelete) {
+        delete_anchor.Bind(1, e.anchor_id.value());
+        delete_anchor.Bind(2, Micros(e.stamp));
+        ANCHORING_RETURN_IF_ERROR(delete_anchor.Run());
+        last_static.erase(e.anchor_id.value());
+      } else if (e.kind == EventKind::kAcquire) {
+        for (const Anchor& a : d.changed) {
+          if (a.anchor_id != e.anchor_id) continue;
+          upsert_counter.Bind(1, a.category);
+          upsert_counter.Bind(2, static_cast<std::int64_t>(SymbolNumber(a.anchor_id.value())));
+          ANCHORING_RETURN_IF_ERROR(upsert_counter.Run());
+        }
+      }
+    }
+    ++stats.deltas_written;
+    return OkStatus();
+  }
+
+  void WriterLoop() {
+    std::unique_lock lock(queue_mutex);
+    while (true) {
+      queue_changed.wait(lock, [&] { return stopping || !queue.empty(); });
+      if (queue.empty()) return;  // stopping, and everything is written
+      // Batch: gather what arrives within commit_interval of the first delta
+      // (sooner when stopping or someone flushes), then write it in one
+      // transaction. A crash loses at most this window.
+      queue_changed.wait_for(lock, options.commit_interval, [&] { return stopping || flush_waiters > 0; });
+      std::deque<AnchorDelta> batch;
+      batch.swap(queue);
+      lock.unlock();
+      Status status = writer_db.Exec("BEGIN IMMEDIATE", "cannot begin a transaction");
+      for (const AnchorDelta& d : batch) {
+        if (!status.ok()) break;
+        status = WriteDelta(d);
+      }
+      status = status.ok() ? writer_db.Exec("COMMIT", "cannot commit") : status;
+      if (!status.ok()) {
+        writer_db.Exec("ROLLBACK", "rollback").ok();
+        LOG_ERROR << "history: " << status;
+      }
+      lock.lock();
+      ++stats.transactions;
+      committed += batch.size();
+      if (!status.ok()) last_error = status;
+      queue_changed.notify_all();
+    }
+  }
+};
+
+Result<std::unique_ptr<Store>> Store::Open(const std::string& path, StoreOptions options) {
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  ANCHORING_RETURN_IF_ERROR(impl->writer_db.Open(path, /*read_only=*/false));
+  ANCHORING_RETURN_IF_ERROR(impl->writer_db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; "
+                                                 "PRAGMA foreign_keys = ON;",
+                                                 "cannot configure the database"));
+  {
+    // Quick check that this is a database we can read at all.
+    Status probe = impl->writer_db.Exec("SELECT count(*) FROM sqlite_schema", "cannot read the database");
+    if (!probe.ok()) return probe;
+  }
+  ANCHORING_RETURN_IF_ERROR(impl->writer_db.Exec(
+      "CREATE TABLE IF NOT EXISTS schema_migrations (version INTEGER PRIMARY KEY, applied_at INTEGER NOT NULL)",
+      "cannot create schema_migrations"));
+  {
+    Statement current;
+    ANCHORING_RETURN_IF_ERROR(current.Prepare(impl->writer_db, "SELECT COALESCE(MAX(version), 0) FROM schema_migrations"));
+    Status status;
+    if (current.Step(&status)) impl->schema_version = static_cast<int>(current.Int(0));
+    ANCHORING_RETURN_IF_ERROR(status);
+  }
+  const int newest = Migrations().empty() ? 0 : Migrations().back().first;
+  if (impl->schema_version > newest)
+    return FailedPreconditionError("database '" + path + "' has schema version " +
+                                   std::to_string(impl->schema_version) + ", newer than this anchord's " +
+                                   std::to_string(newest));
+  for (const auto& [version, sql] : Migrations()) {
+    if (version <= impl->schema_version) continue;
+    ANCHORING_RETURN_IF_ERROR(impl->writer_db.Exec("BEGIN IMMEDIATE", "cannot begin a migration"));
+    Status status = impl->writer_db.Exec(sql, "migration " + std::to_string(version) + " failed");
+    if (status.ok())
+      status = impl->writer_db.Exec("INSERT INTO schema_migrations (version, applied_at) VALUES (" +
+                                        std::to_string(version) + ", " + std::to_string(Micros(SystemClock().Now())) + ")",
+                                    "cannot record a migration");
+    if (!status.ok()) {
+      impl->writer_db.Exec("ROLLBACK", "rollback").ok();
+      return status;
+    }
+    ANCHORING_RETURN_IF_ERROR(impl->writer_db.Exec("COMMIT", "cannot commit a migration"));
+    impl->schema_version = version;
+  }
+  ANCHORING_RETURN_IF_ERROR(impl->PrepareWriter());
+  ANCHORING_RETURN_IF_ERROR(impl->reader_db.Open(path, /*read_only=*/true));
+  {
+    // The writer caches anchor keys; fill them from the file.
+    Statement keys;
+    ANCHORING_RETURN_IF_ERROR(keys.Prepare(impl->writer_db, "SELECT anchor_id, anchor_key, category, confidence FROM anchors"));
+    Status status;
+    while (keys.Step(&status)) {
+      impl->anchor_keys[keys.Text(0)] = keys.Int(1);
+      impl->last_static[keys.Text(0)] = {keys.Text(2), keys.Real(3)};
+    }
+    ANCHORING_RETURN_IF_ERROR(status);
+  }
+  Impl* raw = impl.get();
+  impl->writer = std::thread([raw] { raw->WriterLoop(); });
+  return std::unique_ptr<Store>(new Store(std::move(impl)));
+}
+
+Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Store::~Store() {
+  {
+    std::lock_guard lock(impl_->queue_mutex);
+    impl_->stopping = true;
+  }
+  impl_->queue_changed.notify_all();
+  if (impl_->writer.joinable()) impl_->writer.join();
+}
+
+void Store::Append(AnchorDelta delta) {
+  if (delta.empty() && delta.changed.empty()) return;
+  {
+    std::lock_guard lock(impl_->queue_mutex);
+    if (impl_->queue.size() >= impl_->options.max_queued_deltas) {
+      ++impl_->stats.deltas_dropped;
+      return;
+    }
+    impl_->queue.push_back(std::move(delta));
+    ++impl_->appended;
+  }
+  impl_->queue_changed.notify_all();
+}
+
+Status Store::Flush() {
+  std::unique_lock lock(impl_->queue_mutex);
+  const std::uint64_t target = impl_->appended;
+  ++impl_->flush_waiters;
+  impl_->queue_changed.notify_all();
+  impl_->queue_changed.wait(lock, [&] { return impl_->committed >= target; });
+  --impl_->flush_waiters;
+  return impl_->last_error;
+}
+
+int Store::schema_version() const { return impl_->schema_version; }
+
+StoreStats Store::stats() const {
+  std::lock_guard lock(impl_->queue_mutex);
+  return impl_->stats;
+}
+
+namespace {
+
+// Fills r.anchor's position (the last sample at or before t) from `positions`.
+Status AttachPosition(const Database& db, std::int64_t anchor_key, Time t, AnchorRecord& r) {
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT t, x, y, z FROM positions WHERE anchor_key = ?1 AND t <= ?2 "
+                                          "ORDER BY t DESC LIMIT 1"));
+  s.Bind(1, anchor_key);
+  s.Bind(2, Micros(t));
+  Status status;
+  if (s.Step(&status))
+    r.anchor.volatile_attributes[anchors::kPositionAttribute].push_back(
+        {FromMicros(s.Int(0)), {static_cast<float>(s.Real(1)), static_cast<float>(s.Real(2)), static_cast<float>(s.Real(3))}});
+  return status;
+}
+
+}  // namespace
+
+Result<std::vector<AnchorRecord>> Store::AnchorsAt(Time t, const std::optional<std::string>& category) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(
+      impl_->reader_db, std::string("SELECT ") + kAnchorColumns +
+                            " FROM anchors WHERE created <= ?1 AND (deleted_at IS NULL OR deleted_at > ?1)" +
+                            (category ? " AND category = ?2" : "") + " ORDER BY anchor_id"));
+  s.Bind(1, Micros(t));
+  if (category) s.Bind(2, *category);
+  std::vector<AnchorRecord> out;
+  Status status;
+  while (s.Step(&status)) {
+    AnchorRecord r = ReadAnchor(s);
+    // The state at t: the last acquire / reacquire / lost event up to t.
+    Statement state;
+    ANCHORING_RETURN_IF_ERROR(state.Prepare(impl_->reader_db,
+                                            "SELECT kind FROM events WHERE anchor_id = ?1 AND t <= ?2 AND kind IN "
+                                            "('acquire', 'reacquire', 'lost') ORDER BY t DESC, event_id DESC LIMIT 1"));
+    state.Bind(1, r.anchor.anchor_id.value());
+    state.Bind(2, Micros(t));
+    Status state_status;
+    r.state = state.Step(&state_status) && state.Text(0) == "lost" ? "lost" : "active";
+    ANCHORING_RETURN_IF_ERROR(state_status);
+    r.anchor.state = r.state == "lost" ? anchors::AnchorState::kLost : anchors::AnchorState::kActive;
+    r.deleted_at.reset();
+    ANCHORING_RETURN_IF_ERROR(AttachPosition(impl_->reader_db, s.Int(0), t, r));
+    out.push_back(std::move(r));
+  }
+  ANCHORING_RETURN_IF_ERROR(status);
+  return out;
+}
+
+Result<std::vector<AnchorRecord>> Store::CurrentAnchors() const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(impl_->reader_db, std::string("SELECT ") + kAnchorColumns +
+                                                            " FROM anchors WHERE deleted_at IS NULL ORDER BY anchor_id"));
+  std::vector<AnchorRecord> out;
+  Status status;
+  while (s.Step(&status)) {
+    AnchorRecord r = ReadAnchor(s);
+    ANCHORING_RETURN_IF_ERROR(AttachPosition(impl_->reader_db, s.Int(0), Time::max(), r));
+    out.push_back(std::move(r));
+  }
+  ANCHORING_RETURN_IF_ERROR(status);
+  return out;
+}
+
+Result<AnchorRecord> Store::FindAnchor(const AnchorId& id) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(
+      s.Prepare(impl_->reader_db, std::string("SELECT ") + kAnchorColumns + " FROM anchors WHERE anchor_id = ?1"));
+  s.Bind(1, id.value());
+  Status status;
+  if (!s.Step(&status)) {
+    ANCHORING_RETURN_IF_ERROR(status);
+    return NotFoundError("anchor '" + id.value() + "' does not exist").WithDetail("anchor_id", id.value());
+  }
+  AnchorRecord r = ReadAnchor(s);
+  ANCHORING_RETURN_IF_ERROR(AttachPosition(impl_->reader_db, s.Int(0), Time::max(), r));
+  return r;
+}
+
+Result<std::vector<PositionRecord>> Store::History(const AnchorId& id, Time from, Time to, std::size_t limit) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement key;
+  ANCHORING_RETURN_IF_ERROR(key.Prepare(impl_->reader_db, "SELECT anchor_key FROM anchors WHERE anchor_id = ?1"));
+  key.Bind(1, id.value());
+  Status status;
+  if (!key.Step(&status)) {
+    ANCHORING_RETURN_IF_ERROR(status);
+    return NotFoundError("anchor '" + id.value() + "' does not exist").WithDetail("anchor_id", id.value());
+  }
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(impl_->reader_db, "SELECT t, x, y, z FROM positions WHERE anchor_key = ?1 "
+                                                        "AND t >= ?2 AND t <= ?3 ORDER BY t LIMIT ?4"));
+  s.Bind(1, key.Int(0));
+  s.Bind(2, Micros(from));
+  s.Bind(3, Micros(to));
+  s.Bind(4, static_cast<std::int64_t>(limit));
+  std::vector<PositionRecord> out;
+  while (s.Step(&status))
+    out.push_back({FromMicros(s.Int(0)), Eigen::Vector3f(static_cast<float>(s.Real(1)), static_cast<float>(s.Real(2)),
+                                                         static_cast<float>(s.Real(3)))});
+  ANCHORING_RETURN_IF_ERROR(status);
+  return out;
+}
+
+Result<std::vector<EventRecord>> Store::Events(const EventQuery& q) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  std::string sql = "SELECT event_id, t, kind, anchor_id, details FROM events WHERE t >= ?1 AND t <= ?2";
+  if (q.anchor_id) sql += " AND anchor_id = ?3";
+  if (q.kind) sql += " AND kind = ?4";
+  sql += " ORDER BY t, event_id LIMIT ?5";
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(impl_->reader_db, sql));
+  s.Bind(1, Micros(q.from));
+  s.Bind(2, Micros(q.to));
+  if (q.anchor_id) s.Bind(3, q.anchor_id->value());
+  if (q.kind) s.Bind(4, *q.kind);
+  s.Bind(5, static_cast<std::int64_t>(q.limit));
+  std::vector<EventRecord> out;
+  Status status;
+  static const std::map<std::string, EventKind> kKinds = {
+      {"acquire", EventKind::kAcquire}, {"reacquire", EventKind::kReacquire}, {"track", EventKind::kTrack},
+      {"lost", EventKind::kLost},       {"delete", EventKind::kDelete},       {"merge", EventKind::kMerge},
+      {"relabel", EventKind::kRelabel}};
+  while (s.Step(&status)) {
+    EventRecord r;
+    r.event_id = s.Int(0);
+    r.event.stamp = FromMicros(s.Int(1));
+    const auto kind = kKinds.find(s.Text(2));
+    r.event.kind = kind == kKinds.end() ? EventKind::kAcquire : kind->second;
+    r.event.anchor_id = AnchorId(s.Text(3));
+    const nlohmann::json details = nlohmann::json::parse(s.Text(4), nullptr, false);
+    if (details.is_object())
+      for (const auto& [k, v] : details.items()) r.event.details[k] = v.is_string() ? v.get<std::string>() : v.dump();
+    out.push_back(std::move(r));
+  }
+  ANCHORING_RETURN_IF_ERROR(status);
+  return out;
+}
+
+Result<StoredState> Store::LoadState() const {
+  ANCHORING_ASSIGN_OR_RETURN(std::vector<AnchorRecord> current, CurrentAnchors());
+  StoredState state;
+  for (AnchorRecord& r : current) state.anchors.push_back(std::move(r.anchor));
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(impl_->reader_db, "SELECT category, value FROM symbol_counters"));
+  Status status;
+  while (s.Step(&status)) state.symbol_counters[s.Text(0)] = static_cast<std::uint64_t>(s.Int(1));
+  ANCHORING_RETURN_IF_ERROR(status);
+  return state;
+}
+
+}  // namespace anchoring::history

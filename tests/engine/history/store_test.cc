@@ -1,0 +1,188 @@
+#include "anchoring/history/store.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "anchoring/anchors/anchorer.h"
+
+namespace anchoring::history {
+namespace {
+
+using anchors::Anchorer;
+using anchors::AnchorerOptions;
+
+// A real database file in a fresh temporary directory.
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("anchord_store_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "anchord.db").string();
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::unique_ptr<Store> OpenStore() {
+    Result<std::unique_ptr<Store>> store = Store::Open(path_);
+    EXPECT_TRUE(store.ok()) << store.status();
+    return store.ok() ? std::move(store).value() : nullptr;
+  }
+
+  std::filesystem::path dir_;
+  std::string path_;
+};
+
+Percept MakePercept(const std::string& category, float probability, Eigen::Vector3f position) {
+  Percept p;
+  p.categories = {{category, probability}};
+  p.position = position;
+  return p;
+}
+
+PerceptSet At(double seconds, std::vector<Percept> percepts) {
+  PerceptSet set;
+  set.stamp = TimeFromSeconds(1000 + seconds);
+  set.percepts = std::move(percepts);
+  return set;
+}
+
+Time T(double seconds) { return TimeFromSeconds(1000 + seconds); }
+
+// A mug seen for 2 s moving along x, and an orange seen once at 0.5 s and
+// deleted when its lifespan ran out (at 3.0 s); the mug is lost at 4.5 s.
+void RecordScene(Anchorer& anchorer, Store& store) {
+  for (int i = 0; i <= 20; ++i) {
+    std::vector<Percept> percepts = {MakePercept("coffee_mug", 0.6f, Eigen::Vector3f(0.01f * i, 0, 1))};
+    if (i == 5) percepts.push_back(MakePercept("orange", 0.4f, Eigen::Vector3f(0.3f, 0, 1)));
+    store.Append(anchorer.Update(At(0.1 * i, percepts)));
+  }
+  for (int i = 21; i <= 50; ++i) store.Append(anchorer.Update(At(0.1 * i, {})));
+}
+
+TEST_F(StoreTest, OpenAppliesTheMigrations) {
+  auto store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  ASSERT_FALSE(Migrations().empty());
+  EXPECT_EQ(store->schema_version(), Migrations().back().first);
+}
+
+// What was appended can be read back: anchors, one anchor's history in a
+// window (with a limit), and events in a window.
+TEST_F(StoreTest, RecordsAnchorsSamplesAndEvents) {
+  auto store = OpenStore();
+  Anchorer anchorer(AnchorerOptions{});
+  RecordScene(anchorer, *store);
+  ASSERT_TRUE(store->Flush().ok());
+
+  Result<AnchorRecord> mug = store->FindAnchor(AnchorId("coffee-mug-1"));
+  ASSERT_TRUE(mug.ok()) << mug.status();
+  EXPECT_EQ(mug->anchor.category, "coffee_mug");
+  EXPECT_NEAR(mug->anchor.confidence, 0.6, 1e-6);
+  EXPECT_EQ(mug->anchor.observations, 21u);
+  EXPECT_TRUE(mug->anchor.last_position().isApprox(Eigen::Vector3f(0.2f, 0, 1)));
+
+  Result<std::vector<PositionRecord>> window = store->History(AnchorId("coffee-mug-1"), T(0.5), T(1.0), 100);
+  ASSERT_TRUE(window.ok());
+  ASSERT_EQ(window->size(), 6u);
+  EXPECT_EQ(window->front().t, T(0.5));
+  EXPECT_NEAR(window->front().position.x(), 0.05f, 1e-6);
+  EXPECT_EQ(store->History(AnchorId("coffee-mug-1"), T(0), T(10), 3)->size(), 3u);
+
+  EventQuery all;
+  Result<std::vector<EventRecord>> events = store->Events(all);
+  ASSERT_TRUE(events.ok());
+  std::vector<std::string> kinds;
+  for (const EventRecord& e : *events) kinds.push_back(std::string(anchors::EventKindName(e.event.kind)) + ":" +
+                                                       e.event.anchor_id.value());
+  // Track events are not stored by default; re-acquires of the mug are.
+  EXPECT_EQ(kinds.front(), "acquire:coffee-mug-1");
+  EXPECT_NE(std::find(kinds.begin(), kinds.end(), "acquire:orange-1"), kinds.end());
+  EXPECT_NE(std::find(kinds.begin(), kinds.end(), "delete:orange-1"), kinds.end());
+  EXPECT_NE(std::find(kinds.begin(), kinds.end(), "lost:coffee-mug-1"), kinds.end());
+  EventQuery orange;
+  orange.anchor_id = AnchorId("orange-1");
+  EXPECT_EQ(store->Events(orange)->size(), 2u);
+}
+
+// The anchor space as it was: the orange existed at 1 s and was gone at 3.5 s;
+// the mug was at x = 0.1 at 1 s, and lost at 4.8 s.
+TEST_F(StoreTest, AnswersTheAnchorSpaceAtAPastTime) {
+  auto store = OpenStore();
+  Anchorer anchorer(AnchorerOptions{});
+  RecordScene(anchorer, *store);
+  ASSERT_TRUE(store->Flush().ok());
+
+  Result<std::vector<AnchorRecord>> at1 = store->AnchorsAt(T(1.0));
+  ASSERT_TRUE(at1.ok()) << at1.status();
+  ASSERT_EQ(at1->size(), 2u);
+  EXPECT_EQ((*at1)[0].anchor.anchor_id.value(), "coffee-mug-1");
+  EXPECT_NEAR((*at1)[0].anchor.last_position().x(), 0.10f, 1e-6);
+  EXPECT_EQ((*at1)[0].state, "active");
+  EXPECT_EQ((*at1)[1].anchor.anchor_id.value(), "orange-1");
+
+  Result<std::vector<AnchorRecord>> at4 = store->AnchorsAt(T(4.8));
+  ASSERT_EQ(at4->size(), 1u);
+  EXPECT_EQ((*at4)[0].state, "lost");
+  EXPECT_TRUE(store->AnchorsAt(T(-1.0))->empty());
+  EXPECT_EQ(store->AnchorsAt(T(1.0), std::string("orange"))->size(), 1u);
+}
+
+// A restarted daemon continues where it stopped: anchors and counters survive,
+// so the next orange is orange-2, and the mug comes back as coffee-mug-1.
+TEST_F(StoreTest, RestartContinuesAnchorsAndSymbols) {
+  {
+    auto store = OpenStore();
+    Anchorer anchorer(AnchorerOptions{});
+    RecordScene(anchorer, *store);
+  }  // the destructor commits what is queued
+  auto store = OpenStore();
+  Result<StoredState> state = store->LoadState();
+  ASSERT_TRUE(state.ok()) << state.status();
+  ASSERT_EQ(state->anchors.size(), 1u);
+  EXPECT_EQ(state->symbol_counters.at("orange"), 1u);
+  Anchorer anchorer(AnchorerOptions{});
+  anchorer.Restore(state->anchors, state->symbol_counters);
+  const auto delta = anchorer.Update(At(10, {MakePercept("coffee_mug", 0.6f, Eigen::Vector3f(0.2f, 0, 1)),
+                                             MakePercept("orange", 0.4f, Eigen::Vector3f(-0.3f, 0, 1))}));
+  std::vector<std::string> ids;
+  for (const auto& e : delta.events) ids.push_back(e.anchor_id.value());
+  EXPECT_EQ(ids, (std::vector<std::string>{"coffee-mug-1", "orange-2"}));
+}
+
+TEST_F(StoreTest, UnknownAnchorIsNotFound) {
+  auto store = OpenStore();
+  const Status s = store->FindAnchor(AnchorId("a-42")).status();
+  EXPECT_EQ(s.code(), StatusCode::kNotFound);
+  EXPECT_EQ(s.message(), "anchor 'a-42' does not exist");
+  EXPECT_EQ(store->History(AnchorId("a-42"), T(0), T(1), 10).status().code(), StatusCode::kNotFound);
+}
+
+TEST_F(StoreTest, NotADatabaseIsDataLoss) {
+  std::ofstream(path_) << "this is a text file, not SQLite, and it is long enough to have a header page";
+  const Status s = Store::Open(path_).status();
+  EXPECT_EQ(s.code(), StatusCode::kDataLoss) << s;
+}
+
+TEST_F(StoreTest, NewerSchemaIsRefused) {
+  OpenStore().reset();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "INSERT INTO schema_migrations VALUES (9999, 0)", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  const Status s = Store::Open(path_).status();
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition) << s;
+  EXPECT_NE(s.message().find("9999"), std::string::npos);
+}
+
+TEST_F(StoreTest, UnwritableLocationIsUnavailable) {
+  EXPECT_EQ(Store::Open("/nonexistent/dir/anchord.db").status().code(), StatusCode::kUnavailable);
+}
+
+}  // namespace
+}  // namespace anchoring::history

@@ -2,4 +2,5 @@
 # modules above it (see README.md, Architecture).
 add_subdirectory(core)
 add_subdirectory(sensor)
+add_subdirectory(sim)
 add_subdirectory(pipeline)

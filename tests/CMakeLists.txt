@@ -3,5 +3,6 @@
 add_subdirectory(testing)
 add_subdirectory(engine/core)
 add_subdirectory(engine/sensor)
+add_subdirectory(engine/sim)
 add_subdirectory(server)
 add_subdirectory(smoke)

@@ -21,6 +21,11 @@ nlohmann::json HealthJson(const pipeline::EngineStatus& s, const std::string& ve
       {"uptime_s", Round(ToSeconds(now - s.started), 1000)},
   };
   body["last_frame_stamp"] = s.frames_received > 0 ? nlohmann::json(ToSeconds(s.last_frame_stamp)) : nlohmann::json();
+  body["percepts"] = s.percepts;
+  body["anchors"] = s.anchors;
+  body["perception_ms"] = Round(s.perception_ms, 100);
+  body["anchoring_ms"] = Round(s.anchoring_ms, 1000);
+  body["history"] = !s.db_path.empty();
   if (!s.source_error.empty()) body["source_error"] = s.source_error;
   return body;
 }
@@ -32,6 +37,93 @@ Status RejectQuery(const ApiRequest& request, std::initializer_list<const char*>
     if (!known) return InvalidArgumentError("unknown query parameter '" + key + "'").WithDetail("field", key);
   }
   return OkStatus();
+}
+
+std::optional<std::string> OptionalQuery(const ApiRequest& request, const char* name) {
+  const auto it = request.query.find(name);
+  if (it == request.query.end()) return std::nullopt;
+  return it->second;
+}
+
+Result<std::optional<Time>> TimeQuery(const ApiRequest& request, const char* name) {
+  const auto text = OptionalQuery(request, name);
+  if (!text) return std::optional<Time>();
+  Result<Time> t = ParseTime(*text);
+  if (!t.ok()) return InvalidArgumentError(std::string(name) + ": " + t.status().message()).WithDetail("field", name);
+  return std::optional<Time>(*t);
+}
+
+Result<TimeWindow> WindowQuery(const ApiRequest& request) {
+  TimeWindow w;
+  ANCHORING_ASSIGN_OR_RETURN(std::optional<Time> from, TimeQuery(request, "from"));
+  ANCHORING_ASSIGN_OR_RETURN(std::optional<Time> to, TimeQuery(request, "to"));
+  if (from) w.from = *from;
+  if (to) w.to = *to;
+  if (w.from > w.to)
+    return InvalidArgumentError("from (" + FormatTime(w.from) + ") is after to (" + FormatTime(w.to) + ")")
+        .WithDetail("field", "from");
+  return w;
+}
+
+Result<std::size_t> LimitQuery(const ApiRequest& request, std::size_t fallback, std::size_t max) {
+  const auto text = OptionalQuery(request, "limit");
+  if (!text) return fallback;
+  std::size_t value = 0;
+  bool digits = !text->empty() && text->size() <= 12;
+  for (char c : *text) digits &= c >= '0' && c <= '9';
+  if (digits) value = std::stoull(*text);
+  if (!digits || value < 1 || value > max)
+    return InvalidArgumentError("limit '" + *text + "' is not a whole number from 1 to " + std::to_string(max))
+        .WithDetail("field", "limit");
+  return value;
+}
+
+Result<AnchorId> ParseAnchorId(const std::string& text) {
+  bool ok = !text.empty() && text.size() <= 128;
+  for (char c : text) ok &= (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.';
+  if (!ok) {
+    std::string shown = text.substr(0, 64);
+    for (char& c : shown)
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    return InvalidArgumentError("'" + shown + "' is not an anchor id (such as coffee-mug-1)")
+        .WithDetail("field", "anchor_id");
+  }
+  return AnchorId(text);
+}
+
+nlohmann::json PositionJson(Time t, const Eigen::Vector3f& p) {
+  return {{"t", ToSeconds(t)}, {"x", p.x()}, {"y", p.y()}, {"z", p.z()}};
+}
+
+nlohmann::json AnchorJson(const history::AnchorRecord& r) {
+  const anchors::Anchor& a = r.anchor;
+  nlohmann::json distribution = nlohmann::json::object();
+  for (const auto& [category, p] : a.category_distribution) distribution[category] = Round(p, 1e4);
+  nlohmann::json position;
+  const auto series = a.volatile_attributes.find(anchors::kPositionAttribute);
+  if (series != a.volatile_attributes.end() && !series->second.empty())
+    position = PositionJson(series->second.back().stamp, a.last_position());
+  return {{"anchor_id", a.anchor_id.value()},
+          {"category", a.category},
+          {"confidence", Round(a.confidence, 1e4)},
+          {"category_distribution", std::move(distribution)},
+          {"state", r.state},
+          {"confirmed", a.confirmed},
+          {"observations", a.observations},
+          {"created", ToSeconds(a.created)},
+          {"last_seen", ToSeconds(a.last_seen)},
+          {"deleted_at", r.deleted_at ? nlohmann::json(ToSeconds(*r.deleted_at)) : nlohmann::json()},
+          {"position", std::move(position)}};
+}
+
+nlohmann::json EventJson(const history::EventRecord& r) {
+  nlohmann::json details = nlohmann::json::object();
+  for (const auto& [k, v] : r.event.details) details[k] = v;
+  return {{"event_id", r.event_id},
+          {"t", ToSeconds(r.event.stamp)},
+          {"kind", anchors::EventKindName(r.event.kind)},
+          {"anchor_id", r.event.anchor_id.value()},
+          {"details", std::move(details)}};
 }
 
 }  // namespace anchoring::server

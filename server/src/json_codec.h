@@ -4,6 +4,7 @@
 #define ANCHORING_SERVER_SRC_JSON_CODEC_H_
 
 #include <initializer_list>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -17,6 +18,30 @@ nlohmann::json HealthJson(const pipeline::EngineStatus& status, const std::strin
 
 /// kInvalidArgument naming the first query parameter not in `allowed`.
 Status RejectQuery(const ApiRequest& request, std::initializer_list<const char*> allowed);
+
+/// The query parameter's value, when given.
+std::optional<std::string> OptionalQuery(const ApiRequest& request, const char* name);
+/// A time parameter (seconds since the epoch or ISO 8601 UTC), when given;
+/// kInvalidArgument naming the field when malformed.
+Result<std::optional<Time>> TimeQuery(const ApiRequest& request, const char* name);
+
+struct TimeWindow {
+  Time from{};
+  Time to = Time::max();
+};
+/// ?from=&to= (both optional); kInvalidArgument when malformed or from > to.
+Result<TimeWindow> WindowQuery(const ApiRequest& request);
+/// ?limit= in [1, max], default `fallback`; kInvalidArgument naming "limit" otherwise.
+Result<std::size_t> LimitQuery(const ApiRequest& request, std::size_t fallback, std::size_t max);
+/// A syntactically valid anchor id: 1 to 128 of [a-z0-9-_.]. kInvalidArgument naming "anchor_id".
+Result<AnchorId> ParseAnchorId(const std::string& text);
+
+/// An anchor as the API shows it: the `anchors` table's columns and its last position.
+nlohmann::json AnchorJson(const history::AnchorRecord& record);
+/// {"t": seconds, "x": .., "y": .., "z": ..}
+nlohmann::json PositionJson(Time t, const Eigen::Vector3f& p);
+/// {"event_id", "t", "kind", "anchor_id", "details"}
+nlohmann::json EventJson(const history::EventRecord& record);
 
 }  // namespace anchoring::server
 

@@ -61,6 +61,7 @@ void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, Ancho
 AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
   const Time stamp = percepts.stamp;
   const Duration elapsed = last_stamp_ && stamp > *last_stamp_ ? stamp - *last_stamp_ : Duration::zero();
+  const std::optional<Time> previous = last_stamp_;
   last_stamp_ = stamp;
   AnchorDelta delta;
   delta.stamp = stamp;
@@ -70,9 +71,11 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
       if (anchors_[i].anchor_id == id) return i;
     return std::nullopt;
   };
-  auto event = [&](EventKind kind, const Anchor& a, std::map<std::string, std::string> details = {}) {
-    delta.events.push_back({kind, a.anchor_id, stamp, std::move(details)});
+  auto event = [&](EventKind kind, const Anchor& a, bool continuous = false) {
+    delta.events.push_back({kind, a.anchor_id, stamp, {}, continuous});
   };
+  // Whether the anchor was updated in the previous frame (read before Observe).
+  auto seen_last_frame = [&](const Anchor& a) { return previous && a.last_seen == *previous; };
 
   // 1. Track: percepts whose tracker is bound to an anchor.
   std::vector<const Percept*> unmatched;
@@ -83,9 +86,10 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
       unmatched.push_back(&p);
       continue;
     }
+    const bool continuous = seen_last_frame(anchors_[*i]);
     Observe(anchors_[*i], p, stamp, delta);
     updated[*i] = true;
-    event(EventKind::kTrack, anchors_[*i]);
+    event(EventKind::kTrack, anchors_[*i], continuous);
   }
 
   // 2. Match the rest by Eq. 1 and Eq. 2 against anchors not updated yet.
@@ -122,6 +126,7 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
     if (match[pi]) {
       Anchor& a = anchors_[*match[pi]];
       const bool first_this_frame = !updated[*match[pi]];
+      const bool continuous = seen_last_frame(a) && a.state == AnchorState::kActive;
       Observe(a, p, stamp, delta);
       updated[*match[pi]] = true;
       if (p.track) {
@@ -129,7 +134,7 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
         a.track = p.track;
         track_to_anchor_[*p.track] = a.anchor_id;
       }
-      if (first_this_frame) event(EventKind::kReacquire, a);
+      if (first_this_frame) event(EventKind::kReacquire, a, continuous);
       continue;
     }
     Anchor a;

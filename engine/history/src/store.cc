@@ -182,7 +182,7 @@ struct Store::Impl {
       ++stats.samples_written;
     }
     for (const anchors::AnchorEvent& e : d.events) {
-      if (e.kind == EventKind::kTrack && !options.record_track_events) continue;
+      if (e.continuous && !options.record_continuous_events) continue;
       nlohmann::json details = nlohmann::json::object();
       for (const auto& [k, v] : e.details) details[k] = v;
       insert_event.Bind(1, Micros(e.stamp));

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "anchoring/core/log.h"
+#include "anchoring/perception/detections.h"
 
 namespace anchoring::pipeline {
 
@@ -24,13 +25,44 @@ Result<std::unique_ptr<Engine>> Engine::Open(std::unique_ptr<sensor::FrameSource
                                              Clock& clock) {
   ANCHORING_THROW_UNLESS(source != nullptr, "null source");
   ANCHORING_RETURN_IF_ERROR(source->Open());
-  return std::unique_ptr<Engine>(new Engine(std::move(source), options, clock));
+  std::unique_ptr<history::Store> store;
+  if (!options.db_path.empty()) {
+    ANCHORING_ASSIGN_OR_RETURN(store, history::Store::Open(options.db_path, options.store));
+  }
+  auto engine = std::unique_ptr<Engine>(new Engine(std::move(source), options, clock, std::move(store)));
+  if (engine->store_) {
+    // Continue where the last run stopped: same anchors (as lost until seen
+    // again), same symbol counters.
+    ANCHORING_ASSIGN_OR_RETURN(history::StoredState state, engine->store_->LoadState());
+    LOG_INFO << "history " << options.db_path << ": " << state.anchors.size() << " anchors restored";
+    engine->anchorer_.Restore(std::move(state.anchors), std::move(state.symbol_counters));
+    engine->snapshot_ = engine->anchorer_.snapshot();
+    engine->status_.anchors = engine->snapshot_->anchors.size();
+  }
+  return engine;
 }
 
-Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock)
-    : options_(options), clock_(clock), player_(std::move(source), options.playback, clock) {
+Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
+               std::unique_ptr<history::Store> store)
+    : options_(options),
+      clock_(clock),
+      player_(std::move(source), options.playback, clock),
+      store_(std::move(store)),
+      anchorer_(options.anchorer),
+      snapshot_(anchorer_.snapshot()) {
   status_.source = player_.source().description();
   status_.started = clock_.Now();
+  status_.db_path = options.db_path;
+}
+
+PerceptSet Engine::Perceive(const Frame& frame) {
+  if (!frame.organized()) return perception::PerceptsFromDetections(frame);
+  // Organized RGB-D frames go through segmentation, classification and
+  // tracking once the perception stage is wired here (issue 4).
+  PerceptSet none;
+  none.frame_sequence = frame.sequence;
+  none.stamp = frame.stamp;
+  return none;
 }
 
 Engine::~Engine() { Stop(); }
@@ -79,9 +111,23 @@ void Engine::Run(std::stop_token stop) {
       changed_.notify_all();
       break;
     }
-    // Stages that later issues add (perception, anchoring, history) run here,
-    // in this order, on this thread.
+    // The stages, in order, on this thread: perception, anchoring, history.
+    const auto t0 = std::chrono::steady_clock::now();
+    const PerceptSet percepts = Perceive(*frame);
+    const auto t1 = std::chrono::steady_clock::now();
+    anchors::AnchorDelta delta = anchorer_.Update(percepts);
+    std::shared_ptr<const anchors::AnchorSet> snapshot = anchorer_.snapshot();
+    const auto t2 = std::chrono::steady_clock::now();
+    if (store_) store_->Append(std::move(delta));
+    {
+      std::lock_guard lock(snapshot_mutex_);
+      snapshot_ = snapshot;
+    }
     std::lock_guard lock(mutex_);
+    status_.percepts = percepts.percepts.size();
+    status_.anchors = snapshot->anchors.size();
+    status_.perception_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    status_.anchoring_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
     ++status_.frames_received;
     status_.frame_width = frame->width;
     status_.frame_height = frame->height;
@@ -108,6 +154,47 @@ EngineStatus Engine::status() const {
   return copy;
 }
 
+std::shared_ptr<const anchors::AnchorSet> Engine::anchors() const {
+  std::lock_guard lock(snapshot_mutex_);
+  return snapshot_;
+}
+
+namespace {
+Status NoHistory() {
+  return FailedPreconditionError("anchord keeps no history in this run (start it with --db)");
+}
+}  // namespace
+
+Result<history::AnchorRecord> Engine::FindAnchor(const AnchorId& id) const {
+  const std::shared_ptr<const anchors::AnchorSet> set = anchors();
+  if (const anchors::Anchor* a = set->Find(id)) {
+    history::AnchorRecord r;
+    r.anchor = *a;
+    r.state = anchors::AnchorStateName(a->state);
+    return r;
+  }
+  if (store_) return store_->FindAnchor(id);
+  return NotFoundError("anchor '" + id.value() + "' does not exist").WithDetail("anchor_id", id.value());
+}
+
+Result<std::vector<history::AnchorRecord>> Engine::AnchorsAt(Time t, const std::optional<std::string>& category) const {
+  if (!store_) return NoHistory();
+  return store_->AnchorsAt(t, category);
+}
+
+Result<std::vector<history::PositionRecord>> Engine::History(const AnchorId& id, Time from, Time to,
+                                                             std::size_t limit) const {
+  if (!store_) return NoHistory();
+  return store_->History(id, from, to, limit);
+}
+
+Result<std::vector<history::EventRecord>> Engine::Events(const history::EventQuery& query) const {
+  if (!store_) return NoHistory();
+  return store_->Events(query);
+}
+
+Status Engine::FlushHistory() { return store_ ? store_->Flush() : OkStatus(); }
+
 void Engine::LogStats(std::stop_token stop) {
   SystemClock wall;
   Time next = wall.Now();
@@ -116,9 +203,11 @@ void Engine::LogStats(std::stop_token stop) {
     if (!wall.SleepUntil(next, stop)) return;
     const EngineStatus s = status();
     char line[256];
-    std::snprintf(line, sizeof line, "stats: frames=%llu rate=%.1fHz size=%dx%d source=%s",
+    std::snprintf(line, sizeof line,
+                  "stats: frames=%llu rate=%.1fHz size=%dx%d source=%s percepts=%zu anchors=%zu "
+                  "perception=%.1fms anchoring=%.2fms",
                   static_cast<unsigned long long>(s.frames_received), s.frame_rate, s.frame_width, s.frame_height,
-                  SourceStateName(s.source_state));
+                  SourceStateName(s.source_state), s.percepts, s.anchors, s.perception_ms, s.anchoring_ms);
     LOG_INFO << line;
   }
 }

@@ -14,6 +14,15 @@ namespace anchoring::server {
 /// GET /api/v1/health
 Result<nlohmann::json> GetHealth(const ApiRequest& request, const pipeline::Engine& engine, const std::string& version);
 
+/// GET /api/v1/anchors (?category=, ?state=active|lost, ?at=TIME for the past)
+Result<nlohmann::json> ListAnchors(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/anchors/{anchor_id}
+Result<nlohmann::json> GetAnchor(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/anchors/{anchor_id}/history (?from=&to=&limit=)
+Result<nlohmann::json> GetAnchorHistory(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/events (?from=&to=&limit=&anchor_id=&kind=)
+Result<nlohmann::json> ListEvents(const ApiRequest& request, const pipeline::Engine& engine);
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);
 

@@ -8,9 +8,4 @@ Result<nlohmann::json> GetHealth(const ApiRequest& request, const pipeline::Engi
   return HealthJson(engine.status(), version, SystemClock().Now());
 }
 
-void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options) {
-  router.Add("GET", "/api/v1/health",
-             [&engine, version = options.version](const ApiRequest& r) { return GetHealth(r, engine, version); });
-}
-
 }  // namespace anchoring::server

@@ -100,7 +100,7 @@ TEST_F(StoreTest, RecordsAnchorsSamplesAndEvents) {
   std::vector<std::string> kinds;
   for (const EventRecord& e : *events) kinds.push_back(std::string(anchors::EventKindName(e.event.kind)) + ":" +
                                                        e.event.anchor_id.value());
-  // Track events are not stored by default; re-acquires of the mug are.
+  // Continuous re-acquires (the mug seen frame after frame) are not stored by default.
   EXPECT_EQ(kinds.front(), "acquire:coffee-mug-1");
   EXPECT_NE(std::find(kinds.begin(), kinds.end(), "acquire:orange-1"), kinds.end());
   EXPECT_NE(std::find(kinds.begin(), kinds.end(), "delete:orange-1"), kinds.end());

@@ -70,6 +70,10 @@ struct AnchorEvent {
   AnchorId anchor_id;
   Time stamp{};
   std::map<std::string, std::string> details;  // e.g. {"into": "bowl-1"} for merge, {"from": ..., "to": ...} for relabel
+  /// A track or re-acquire of an anchor that was also updated in the previous
+  /// frame: the steady stream of a visible object (the history keeps its
+  /// samples, not these events; see StoreOptions).
+  bool continuous = false;
 };
 
 /// What one Update() changed: its events, the samples it appended, and the

@@ -31,9 +31,11 @@ namespace anchoring::history {
 struct StoreOptions {
   Duration commit_interval = std::chrono::milliseconds(200);  // the most a crash can lose
   std::size_t max_queued_deltas = 100'000;  // beyond this Append() drops and counts (never blocks the pipeline)
-  /// Track events happen every frame for every tracked anchor; their positions
-  /// are already in `positions`. Off by default: only the other events are kept.
-  bool record_track_events = false;
+  /// Continuous track and re-acquire events (AnchorEvent::continuous) happen
+  /// every frame for every visible anchor; their positions are already in
+  /// `positions`. Off by default: the events table keeps acquires, re-acquires
+  /// after a gap, losses, deletions, merges and relabels.
+  bool record_continuous_events = false;
 };
 
 /// An anchor as the store knows it (the `anchors` table).

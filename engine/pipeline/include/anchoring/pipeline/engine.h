@@ -18,8 +18,10 @@
 #include <string>
 #include <thread>
 
+#include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
+#include "anchoring/history/store.h"
 #include "anchoring/sensor/frame_source.h"
 
 namespace anchoring::pipeline {
@@ -27,6 +29,11 @@ namespace anchoring::pipeline {
 struct EngineOptions {
   sensor::PlaybackOptions playback;
   bool log_stats = true;  // one stats line per second on stderr
+  anchors::AnchorerOptions anchorer;
+  /// The SQLite history; empty keeps none (then the past-time queries answer
+  /// kFailedPrecondition).
+  std::string db_path;
+  history::StoreOptions store;
 };
 
 /// What the source is doing.
@@ -43,12 +50,18 @@ struct EngineStatus {
   int frame_height = 0;
   Time last_frame_stamp{};
   Time started{};
+  std::size_t percepts = 0;        // in the last frame
+  std::size_t anchors = 0;         // known now (active and lost)
+  double perception_ms = 0.0;      // the last frame's
+  double anchoring_ms = 0.0;
+  std::string db_path;             // "" without history
 };
 
 class Engine {
  public:
-  /// Opens the source. Returns the source's Open() failure (kNotFound for a
-  /// missing file or device, ...), with its message for the user.
+  /// Opens the source and the history (restoring the anchors it recorded).
+  /// Returns the source's Open() failure (kNotFound for a missing file or
+  /// device, ...) or the store's, with its message for the user.
   static Result<std::unique_ptr<Engine>> Open(std::unique_ptr<sensor::FrameSource> source, EngineOptions options,
                                               Clock& clock);
   ~Engine();
@@ -64,8 +77,27 @@ class Engine {
 
   EngineStatus status() const;
 
+  // Queries for the server; thread-safe.
+
+  /// The anchor space now: an immutable snapshot, replaced after each frame.
+  std::shared_ptr<const anchors::AnchorSet> anchors() const;
+  /// One anchor: from the live snapshot, else (deleted ones) from the history.
+  /// kNotFound when no anchor ever had that id.
+  Result<history::AnchorRecord> FindAnchor(const AnchorId& id) const;
+  /// The anchor space at a past time (history). kFailedPrecondition without a store.
+  Result<std::vector<history::AnchorRecord>> AnchorsAt(Time t, const std::optional<std::string>& category) const;
+  /// One anchor's position samples in [from, to] (history), oldest first.
+  Result<std::vector<history::PositionRecord>> History(const AnchorId& id, Time from, Time to,
+                                                       std::size_t limit) const;
+  Result<std::vector<history::EventRecord>> Events(const history::EventQuery& query) const;
+  /// Waits until the history has committed everything so far.
+  Status FlushHistory();
+
  private:
-  Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock);
+  Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
+         std::unique_ptr<history::Store> store);
+  /// Frame -> percepts: detections directly, organized frames through perception.
+  PerceptSet Perceive(const Frame& frame);
   void Run(std::stop_token stop);
   void LogStats(std::stop_token stop);
   double FrameRateLocked() const;
@@ -73,6 +105,10 @@ class Engine {
   EngineOptions options_;
   Clock& clock_;
   sensor::Player player_;
+  std::unique_ptr<history::Store> store_;  // null without history
+  anchors::Anchorer anchorer_;             // pipeline thread only
+  mutable std::mutex snapshot_mutex_;      // guards snapshot_ (the pointer, not the set)
+  std::shared_ptr<const anchors::AnchorSet> snapshot_;
   mutable std::mutex mutex_;  // guards status_ and arrivals_
   mutable std::condition_variable_any changed_;
   EngineStatus status_;

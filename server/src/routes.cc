@@ -1,0 +1,16 @@
+// Every route of the API, in one table.
+#include "handlers/handlers.h"
+
+namespace anchoring::server {
+
+void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options) {
+  router.Add("GET", "/api/v1/health",
+             [&engine, version = options.version](const ApiRequest& r) { return GetHealth(r, engine, version); });
+  router.Add("GET", "/api/v1/anchors", [&engine](const ApiRequest& r) { return ListAnchors(r, engine); });
+  router.Add("GET", "/api/v1/anchors/{anchor_id}", [&engine](const ApiRequest& r) { return GetAnchor(r, engine); });
+  router.Add("GET", "/api/v1/anchors/{anchor_id}/history",
+             [&engine](const ApiRequest& r) { return GetAnchorHistory(r, engine); });
+  router.Add("GET", "/api/v1/events", [&engine](const ApiRequest& r) { return ListEvents(r, engine); });
+}
+
+}  // namespace anchoring::server

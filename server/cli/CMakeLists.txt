@@ -1,8 +1,9 @@
-# cli: anchord's command line (serve, and later simulate, segment, bench,
+# cli: anchord's command line (serve, simulate, bench, and later segment,
 # evaluate, ...), its flags and JSON config file.
-# Depends on: server, pipeline. Boost.Program_options and nlohmann-json PRIVATE.
+# Depends on: server, pipeline, sim (simulate, bench sim). Boost.Program_options
+# and nlohmann-json PRIVATE.
 anchoring_add_library(cli
-  SRCS    src/cli.cc src/config.cc src/serve.cc
+  SRCS    src/cli.cc src/config.cc src/serve.cc src/simulate.cc src/bench.cc
   PUBLIC  anchoring::server anchoring::pipeline
-  PRIVATE Boost::program_options nlohmann_json::nlohmann_json)
+  PRIVATE anchoring::sim Boost::program_options nlohmann_json::nlohmann_json)
 target_compile_definitions(anchoring_cli PRIVATE ANCHORING_VERSION="${PROJECT_VERSION}")

@@ -388,22 +388,32 @@ RenderedFrame Renderer::Render(const Scene& scene, std::uint64_t noise_seed) {
   // bits 0-13 the depth noise, 14-27, 28-41, 42-55 the colour noise, 56-63
   // the dropout draw.
   RenderedFrame out;
-  out.frame = Frame::Organized(width, height, camera.intrinsics);
+  Frame& frame = out.frame;
+  frame.width = width;
+  frame.height = height;
+  frame.intrinsics = camera.intrinsics;
+  frame.points.resize(pixel_count);  // Eigen leaves these uninitialised: every pixel is written once below
+  frame.colors.resize(pixel_count);
   out.truth.labels.assign(pixel_count, 0);
   Rng rng(noise_seed);
   const GaussianTable& gauss = GaussianTable::Get();
   const float cos_grazing = std::cos(noise.grazing_limit_deg * kPi / 180.0f);
   const float q = noise.quantization, inv_q = q > 0 ? 1.0f / q : 0.0f;
   const float color_sigma = noise.color_sigma;
+  const float no_depth = std::numeric_limits<float>::quiet_NaN();
   std::vector<std::int64_t> visible(items.size(), 0);
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const std::size_t p = static_cast<std::size_t>(v) * width + u;
       const int it = item_[p];
       const std::uint64_t bits = rng.Next();
-      if (it == kItemNone) continue;  // nothing there: no depth, black
-      const float t = depth_[p];
       const Vector3f d_camera(xs[u], ys[v], 1.0f);
+      if (it == kItemNone) {  // nothing there: no depth, black
+        frame.points[p] = Vector3f::Constant(no_depth);
+        frame.colors[p] = Rgb8{};
+        continue;
+      }
+      const float t = depth_[p];
       Vector3f rgb;
       bool returns;
       float sigma;
@@ -427,28 +437,30 @@ RenderedFrame Renderer::Render(const Scene& scene, std::uint64_t noise_seed) {
         returns = t >= noise.min_range && t <= noise.max_range && cos_incidence >= cos_grazing;
         sigma = AxialNoiseSigma(t, noise.incidence_term ? FastAcos(cos_incidence) : 0.0f, noise.incidence_term);
       }
-      out.frame.colors[p] = Rgb8{ToByte(rgb.x() + color_sigma * gauss[bits >> 14]),
-                                 ToByte(rgb.y() + color_sigma * gauss[bits >> 28]),
-                                 ToByte(rgb.z() + color_sigma * gauss[bits >> 42])};
+      frame.colors[p] = Rgb8{ToByte(rgb.x() + color_sigma * gauss[bits >> 14]),
+                             ToByte(rgb.y() + color_sigma * gauss[bits >> 28]),
+                             ToByte(rgb.z() + color_sigma * gauss[bits >> 42])};
 
       // Depth: does the sensor return anything here?
-      if (!returns || shadow_[p]) continue;
-      float drop = 0.0f;
-      const float up = v > 0 ? depth_[p - width] : t, down = v + 1 < height ? depth_[p + width] : t;
-      const float left = u > 0 ? depth_[p - 1] : t, right = u + 1 < width ? depth_[p + 1] : t;
-      const float nearest = std::min(std::min(up, down), std::min(left, right));
-      const float farthest = std::max(std::max(up, down), std::max(left, right));
-      if (nearest < t * (1.0f - relative_edge)) drop = noise.edge_dropout_far;
-      else if (farthest > t * (1.0f + relative_edge)) drop = noise.edge_dropout_near;
-      if (surface == Surface::kGlass && cos_incidence > noise.glass_facing_cos) drop = std::max(drop, noise.glass_dropout);
-      if (surface == Surface::kMetal && cos_incidence > noise.metal_mirror_cos) drop = std::max(drop, noise.metal_dropout);
-      if (drop > 0 && static_cast<float>(bits >> 56) < drop * 256.0f) continue;
-
-      // Axial noise along the pixel's ray, then 1 mm steps. The point stays on
-      // its pixel's ray: only z changes, x and y follow from the pinhole.
-      float z = noise.depth_noise ? t + sigma * gauss[bits] : t;
-      if (q > 0) z = q * static_cast<float>(static_cast<std::int64_t>(z * inv_q + 0.5f));
-      out.frame.points[p] = d_camera * z;
+      float z = no_depth;
+      if (returns && !shadow_[p]) {
+        float drop = 0.0f;
+        const float up = v > 0 ? depth_[p - width] : t, down = v + 1 < height ? depth_[p + width] : t;
+        const float left = u > 0 ? depth_[p - 1] : t, right = u + 1 < width ? depth_[p + 1] : t;
+        const float nearest = std::min(std::min(up, down), std::min(left, right));
+        const float farthest = std::max(std::max(up, down), std::max(left, right));
+        if (nearest < t * (1.0f - relative_edge)) drop = noise.edge_dropout_far;
+        else if (farthest > t * (1.0f + relative_edge)) drop = noise.edge_dropout_near;
+        if (surface == Surface::kGlass && cos_incidence > noise.glass_facing_cos) drop = std::max(drop, noise.glass_dropout);
+        if (surface == Surface::kMetal && cos_incidence > noise.metal_mirror_cos) drop = std::max(drop, noise.metal_dropout);
+        if (!(drop > 0 && static_cast<float>(bits >> 56) < drop * 256.0f)) {
+          // Axial noise along the pixel's ray, then 1 mm steps. The point
+          // stays on its pixel's ray: only z changes, x and y follow.
+          z = noise.depth_noise ? t + sigma * gauss[bits] : t;
+          if (q > 0) z = q * static_cast<float>(static_cast<std::int64_t>(z * inv_q + 0.5f));
+        }
+      }
+      frame.points[p] = d_camera * z;  // NaN z: NaN x and y too
     }
   }
 

@@ -12,6 +12,9 @@ namespace anchoring::cli {
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
       {"serve", "run the daemon: frames -> percepts -> anchors, with the HTTP API", &ServeFlags, &RunServe},
+      {"simulate", "record one simulated scenario as PCD frames plus its ground truth", &SimulateFlags,
+       &RunSimulate},
+      {"bench", "measure one part of anchord and print a JSON line: bench sim", &BenchFlags, &RunBench, "what"},
   };
   return kCommands;
 }
@@ -59,7 +62,10 @@ int Main(int argc, char** argv) {
       }
     }
     po::variables_map vm;
-    if (Status s = ParseFlags(args, desc, vm); !s.ok()) return UsageError(command.name, s.message());
+    po::positional_options_description positional;
+    if (command.positional != nullptr) positional.add(command.positional, 1);
+    if (Status s = ParseFlags(args, desc, vm, command.positional ? &positional : nullptr); !s.ok())
+      return UsageError(command.name, s.message());
     return command.run(vm);
   }
   if (first.rfind("-", 0) == 0) return UsageError(nullptr, "unknown flag '" + first + "'");

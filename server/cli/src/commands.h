@@ -3,6 +3,7 @@
 #define ANCHORING_CLI_SRC_COMMANDS_H_
 
 #include <boost/program_options.hpp>
+#include <string>
 #include <vector>
 
 namespace anchoring::cli {
@@ -18,6 +19,7 @@ struct Command {
   const char* summary;
   po::options_description (*flags)();
   int (*run)(const po::variables_map& flags);
+  const char* positional = nullptr;  // the option a bare argument fills (bench's WHAT), if any
 };
 
 /// Every command, in the order --help lists them.
@@ -25,6 +27,12 @@ const std::vector<Command>& Commands();
 
 po::options_description ServeFlags();
 int RunServe(const po::variables_map& flags);
+
+po::options_description SimulateFlags();
+int RunSimulate(const po::variables_map& flags);
+
+po::options_description BenchFlags();
+int RunBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);

@@ -1,5 +1,6 @@
 #include "config.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -46,12 +47,12 @@ Result<std::vector<std::string>> ConfigTokens(const std::string& path) {
 }
 
 Status Parse(const std::vector<std::string>& tokens, const po::options_description& desc, po::variables_map& vm,
-             const std::string& origin) {
+             const std::string& origin, const po::positional_options_description* positional = nullptr) {
   try {
-    po::store(po::command_line_parser(tokens).options(desc).style(po::command_line_style::unix_style ^
-                                                                  po::command_line_style::allow_guessing)
-                  .run(),
-              vm);
+    po::command_line_parser parser(tokens);
+    parser.options(desc).style(po::command_line_style::unix_style ^ po::command_line_style::allow_guessing);
+    if (positional != nullptr) parser.positional(*positional);
+    po::store(parser.run(), vm);
   } catch (const po::unknown_option& e) {
     std::string name = e.get_option_name();
     name = name.substr(0, name.find('='));  // "--colour=red" names the key "colour"
@@ -59,6 +60,8 @@ Status Parse(const std::vector<std::string>& tokens, const po::options_descripti
                      name);
   } catch (const po::error_with_option_name& e) {
     return FlagError(std::string(e.what()) + (origin == "flag" ? "" : " (in " + origin + ")"), e.get_option_name());
+  } catch (const po::too_many_positional_options_error&) {
+    return FlagError("too many arguments (flags start with --)", "flags");
   } catch (const po::error& e) {
     return FlagError(std::string(e.what()) + (origin == "flag" ? "" : " (in " + origin + ")"), "flags");
   }
@@ -67,8 +70,9 @@ Status Parse(const std::vector<std::string>& tokens, const po::options_descripti
 
 }  // namespace
 
-Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm) {
-  ANCHORING_RETURN_IF_ERROR(Parse(args, desc, vm, "flag"));
+Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
+                  const po::positional_options_description* positional) {
+  ANCHORING_RETURN_IF_ERROR(Parse(args, desc, vm, "flag", positional));
   if (desc.find_nothrow("config", false) != nullptr && vm.count("config")) {
     const std::string path = vm["config"].as<std::string>();
     ANCHORING_ASSIGN_OR_RETURN(std::vector<std::string> tokens, ConfigTokens(path));
@@ -96,6 +100,14 @@ Result<Intrinsics> ParseIntrinsics(const std::string& text) {
   if (!(in >> std::ws).eof())
     return FlagError("--intrinsics '" + text + "' has more than four numbers", "intrinsics");
   return Intrinsics{values[0], values[1], values[2], values[3]};
+}
+
+Result<std::uint64_t> ParseSeed(const std::string& text) {
+  std::uint64_t seed = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), seed);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    return FlagError("--seed '" + text + "' is not a whole number in [0, 18446744073709551615]", "seed");
+  return seed;
 }
 
 std::string DefaultDataDir() {

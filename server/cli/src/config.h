@@ -8,6 +8,7 @@
 #define ANCHORING_CLI_SRC_CONFIG_H_
 
 #include <boost/program_options.hpp>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,12 +20,17 @@ namespace anchoring::cli {
 namespace po = boost::program_options;
 
 /// Parses `args` against `desc`; when desc has "config" and it is given, also
-/// the JSON file it names. kInvalidArgument naming the flag, key or value
-/// (detail "field"), or the file.
-Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm);
+/// the JSON file it names. `positional`, when given, names the options that
+/// bare arguments fill (`anchord bench sim`). kInvalidArgument naming the flag,
+/// key or value (detail "field"), or the file.
+Status ParseFlags(const std::vector<std::string>& args, const po::options_description& desc, po::variables_map& vm,
+                  const po::positional_options_description* positional = nullptr);
 
 /// "fx,fy,cx,cy" in pixels, all positive. kInvalidArgument otherwise.
 Result<Intrinsics> ParseIntrinsics(const std::string& text);
+
+/// A seed: a whole number in [0, 2^64). kInvalidArgument (field "seed") otherwise.
+Result<std::uint64_t> ParseSeed(const std::string& text);
 
 /// The default data directory: $ANCHORD_DATA_DIR, else $XDG_DATA_HOME/anchord,
 /// else ~/.local/share/anchord.

@@ -17,6 +17,7 @@ namespace {
 
 struct ServeConfig {
   std::string source;
+  std::uint64_t seed = 1;  // the sim's first seed
   sensor::RecordedSourceOptions recorded;
   sensor::PlaybackOptions playback;
   server::ServerOptions server;
@@ -36,6 +37,7 @@ Result<LogLevel> ParseLogLevel(const std::string& text) {
 Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   ServeConfig c;
   c.source = vm["source"].as<std::string>();
+  ANCHORING_ASSIGN_OR_RETURN(c.seed, ParseSeed(vm["seed"].as<std::string>()));
   ANCHORING_ASSIGN_OR_RETURN(c.playback.rate, sensor::Rate::Parse(vm["rate"].as<std::string>()));
   c.playback.loop = vm.count("loop") > 0;
   c.recorded.fps = vm["fps"].as<double>();
@@ -65,12 +67,14 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
 po::options_description ServeFlags() {
   po::options_description d;
   d.add_options()
-      ("source", po::value<std::string>()->required(),
-       "where frames come from (required):\n"
+      ("source", po::value<std::string>()->default_value("sim"),
+       "where frames come from:\n"
+       "  sim[:SCENARIO,...]  the simulated kitchen, endless (pour,stir,put,grate,slice)\n"
        "  pcd:PATH[,PATH...]  organized .pcd files or folders\n"
        "  images:DIR  TUM RGB-D or PCL TIFF image pairs\n"
        "  detections:DIR  KIT bimacs 3d_objects JSON\n"
        "  openni2[:DEVICE]  live Asus Xtion / Kinect")
+      ("seed", po::value<std::string>()->default_value("1"), "the sim's first seed; each round of scenarios takes the next")
       ("rate", po::value<std::string>()->default_value("realtime"),
        "playback of recorded sources: realtime, max, or frames per second")
       ("loop", "replay a recorded source from its start when it ends")
@@ -102,7 +106,8 @@ int RunServe(const po::variables_map& vm) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
 
-  Result<std::unique_ptr<sensor::FrameSource>> source = pipeline::MakeFrameSource(config.source, config.recorded);
+  Result<std::unique_ptr<sensor::FrameSource>> source =
+      pipeline::MakeFrameSource(config.source, config.recorded, config.seed);
   if (!source.ok()) return UsageError("serve", source.status().message());
   SystemClock clock;
   Result<std::unique_ptr<pipeline::Engine>> engine =

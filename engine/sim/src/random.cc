@@ -7,7 +7,7 @@ namespace anchoring::sim {
 namespace {
 
 // The standard normal quantile by bisection on erfc: slow, exact to float
-// precision, and run only 2^14 times, once.
+// precision, and run only 2^12 times, once.
 double NormalQuantile(double p) {
   double lo = -10.0, hi = 10.0;
   for (int i = 0; i < 100; ++i) {

@@ -6,8 +6,9 @@
 //                generators" (OOPSLA 2014); used to expand a seed into state.
 //   Rng          xoshiro256** 1.0, Blackman and Vigna, "Scrambled linear
 //                pseudorandom number generators" (ACM TOMS 2021).
-//   GaussianTable  2^14 standard-normal quantiles at the bin midpoints, so a
-//                normal draw is one table look-up indexed by 14 random bits.
+//   GaussianTable  2^12 standard-normal quantiles at the bin midpoints, so a
+//                normal draw is one table look-up indexed by 12 random bits
+//                (16 KB: it stays in L1 while four draws per pixel hit it).
 //
 // Value types; not thread-safe (each renderer or builder owns its Rng).
 #ifndef ANCHORING_SIM_SRC_RANDOM_H_
@@ -82,17 +83,18 @@ class Rng {
 
 /// Standard-normal samples by table look-up: entry i is the normal quantile of
 /// (i + 0.5) / kSize, rescaled so that the table's variance is exactly 1.
-/// The tails are cut at 3.9 sigma, which the depth noise never needs.
+/// The tails are cut at 3.4 sigma (0.07% of draws would lie beyond), which
+/// neither the depth nor the colour noise needs.
 class GaussianTable {
  public:
-  static constexpr int kBits = 14;
+  static constexpr int kBits = 12;
   static constexpr int kSize = 1 << kBits;
   static constexpr std::uint64_t kMask = kSize - 1;
 
   /// The one shared table, built on first use (thread-safe static init).
   static const GaussianTable& Get();
 
-  /// The sample that 14 random bits select.
+  /// The sample that the low kBits random bits select.
   float operator[](std::uint64_t bits) const { return values_[bits & kMask]; }
 
  private:

@@ -385,7 +385,7 @@ RenderedFrame Renderer::Render(const Scene& scene, std::uint64_t noise_seed) {
 
   // --- Shading, depth faults and noise, one pixel at a time in row-major
   // order with one random word per pixel (which keeps runs bit-identical):
-  // bits 0-13 the depth noise, 14-27, 28-41, 42-55 the colour noise, 56-63
+  // bits 0-11 the depth noise, 14-25, 28-39, 42-53 the colour noise, 56-63
   // the dropout draw.
   RenderedFrame out;
   Frame& frame = out.frame;

@@ -109,9 +109,11 @@ TruthWriter::TruthWriter(const Scenario& scenario, double fps, const RendererOpt
   const NoiseOptions& n = renderer.noise;
   json objects = json::array();
   for (const SceneObject& o : scenario.objects()) {
+    const Eigen::Vector3f color = o.shape.materials.front().color * 255.0f;  // the main material's
     objects.push_back(json{{"id", o.id},
                            {"category", o.shape.category},
                            {"manipulated", o.manipulated},
+                           {"color", json::array({std::lround(color.x()), std::lround(color.y()), std::lround(color.z())})},
                            {"size", Vector(o.shape.size())},
                            {"center_local", Vector(o.shape.center())}});
   }

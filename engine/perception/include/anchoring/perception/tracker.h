@@ -1,0 +1,97 @@
+// TrackerPool: one particle filter per object, seeded from its segmented
+// cluster (paper §3.1: "a pool of particle filters, one filter for each
+// detected object", after Rusu and Cousins 2011, PCL's tracking module).
+//
+// Each filter tracks the 3D translation of a reference model (a subsample of
+// the seed cluster's points and colours, relative to its centroid) with a
+// constant-velocity motion model. Unlike PCL's tracker, which finds each model
+// point's nearest neighbour with an octree, the likelihood uses *projective
+// association*: a model point moved by a particle is projected through the
+// intrinsics and compared with the organized frame's point at that pixel. That
+// costs one array lookup per point instead of a tree search, and it tells
+// occlusion apart from absence: an observed point clearly in front of the
+// model point is an occluder (no evidence either way), one behind it or
+// missing is evidence against the particle.
+//
+// Inputs:  organized Frames; Seed() with a cluster's pixel indices.
+// Outputs: tracks() with each track's position (model centroid), velocity,
+//          support and visibility; DropLost() removes tracks without support.
+// Deterministic for a given seed. Not thread-safe: one thread calls it.
+#ifndef ANCHORING_PERCEPTION_TRACKER_H_
+#define ANCHORING_PERCEPTION_TRACKER_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "anchoring/core/frame.h"
+#include "anchoring/core/ids.h"
+
+namespace anchoring::perception {
+
+struct TrackerOptions {
+  int particles = 200;                 // per track
+  int model_points = 150;              // reference points sampled from the seed cluster
+  float motion_sigma_m = 0.006f;       // random-walk std of the translation per frame (30 Hz)
+  float velocity_damping = 0.7f;       // fraction of the estimated velocity kept per frame
+  float distance_sigma_m = 0.008f;     // std of a model point's 3D distance to its observation
+  float color_sigma = 0.12f;           // std of the chromaticity difference (r, g of r+g+b)
+  float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
+  float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
+  float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
+  int lost_after_frames = 30;          // unsupported (not occluded) frames before a track is lost; 1 s at 30 Hz
+  std::uint64_t seed = 1;
+};
+
+struct TrackState {
+  TrackId id;
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();  // camera frame, metres: the tracked centroid
+  Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame
+  float support = 0.0f;   // fraction of visible model points that matched the frame, at the estimate
+  float visible = 0.0f;   // fraction of model points neither occluded nor out of view
+  int unsupported_frames = 0;
+  std::uint64_t age_frames = 0;
+};
+
+class TrackerPool {
+ public:
+  explicit TrackerPool(TrackerOptions options);
+  ~TrackerPool();
+  TrackerPool(TrackerPool&&) noexcept;
+  TrackerPool& operator=(TrackerPool&&) noexcept;
+
+  /// Seeds a new track from a cluster of `frame` (pixel indices v*width+u with
+  /// finite points). Returns its id. A cluster with no finite point is a
+  /// programmer error.
+  TrackId Seed(const Frame& frame, const std::vector<int>& cluster_pixels);
+
+  /// Re-learns a track's reference model from a cluster that is known to be
+  /// that object alone (e.g. after it turned), keeping its id and motion.
+  /// Returns false when no track has that id.
+  bool Refresh(TrackId id, const Frame& frame, const std::vector<int>& cluster_pixels);
+
+  /// Predicts, weighs and resamples every track on a new organized frame.
+  void Update(const Frame& frame);
+
+  /// Removes the tracks unsupported for lost_after_frames frames; returns their ids.
+  std::vector<TrackId> DropLost();
+
+  /// Removes one track; false if there was none.
+  bool Drop(TrackId id);
+
+  /// The live tracks, in seeding order.
+  std::vector<TrackState> tracks() const;
+  std::size_t size() const;
+
+  struct Filter;
+
+ private:
+  TrackerOptions options_;
+  std::uint32_t next_id_ = 1;
+  std::uint64_t rng_state_;
+  std::vector<Filter> filters_;
+};
+
+}  // namespace anchoring::perception
+
+#endif  // ANCHORING_PERCEPTION_TRACKER_H_

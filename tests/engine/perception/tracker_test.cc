@@ -1,0 +1,141 @@
+#include "anchoring/perception/tracker.h"
+
+#include <gtest/gtest.h>
+
+namespace anchoring::perception {
+namespace {
+
+constexpr float kFollowTolerance = 0.01f;  // metres
+
+// A fronto-parallel grey wall at 1.2 m and square patches in front of it.
+struct Patch {
+  Eigen::Vector2f center;  // metres, x right and y down, at the patch's depth
+  float half_size;
+  float z;
+  Rgb8 color;
+};
+
+Frame Render(const std::vector<Patch>& patches) {
+  const Intrinsics k;
+  const int w = 640, h = 480;
+  std::vector<float> depth(w * h, 1.2f);
+  std::vector<Rgb8> colors(w * h, Rgb8{120, 120, 120});
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      for (const Patch& p : patches) {  // nearest patch wins
+        const float x = (u - k.cx) * p.z / k.fx, y = (v - k.cy) * p.z / k.fy;
+        if (std::abs(x - p.center.x()) <= p.half_size && std::abs(y - p.center.y()) <= p.half_size &&
+            p.z < depth[v * w + u]) {
+          depth[v * w + u] = p.z;
+          colors[v * w + u] = p.color;
+        }
+      }
+    }
+  }
+  return Frame::FromDepth(w, h, k, depth, colors);
+}
+
+std::vector<int> PixelsAt(const Frame& f, float z) {
+  std::vector<int> pixels;
+  for (int i = 0; i < static_cast<int>(f.points.size()); ++i)
+    if (std::abs(f.points[i].z() - z) < 1e-4f) pixels.push_back(i);
+  return pixels;
+}
+
+const Rgb8 kRed{200, 30, 30};
+const Rgb8 kBlue{30, 30, 200};
+
+// A box moving 1 cm per frame is followed to within a centimetre.
+TEST(TrackerPoolTest, FollowsAMovingObject) {
+  TrackerPool pool(TrackerOptions{});
+  Patch box{{-0.15f, 0.0f}, 0.04f, 1.0f, kRed};
+  Frame first = Render({box});
+  const TrackId id = pool.Seed(first, PixelsAt(first, 1.0f));
+  for (int i = 1; i <= 30; ++i) {
+    box.center.x() = -0.15f + 0.01f * i;
+    pool.Update(Render({box}));
+  }
+  ASSERT_EQ(pool.size(), 1u);
+  const TrackState s = pool.tracks()[0];
+  EXPECT_EQ(s.id, id);
+  EXPECT_NEAR(s.position.x(), 0.15f, kFollowTolerance);
+  EXPECT_NEAR(s.position.y(), 0.0f, kFollowTolerance);
+  EXPECT_NEAR(s.position.z(), 1.0f, kFollowTolerance);
+  EXPECT_GT(s.support, 0.8f);
+}
+
+// A hand-like occluder in front of the object for 0.5 s neither loses the
+// track nor drags it away; it follows again once the object reappears.
+TEST(TrackerPoolTest, HoldsThroughAHalfSecondOcclusion) {
+  TrackerPool pool(TrackerOptions{});
+  Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+  const Patch hand{{0.0f, 0.0f}, 0.07f, 0.8f, Rgb8{220, 170, 140}};
+  Frame first = Render({box});
+  pool.Seed(first, PixelsAt(first, 1.0f));
+  for (int i = 0; i < 15; ++i) pool.Update(Render({box, hand}));
+  ASSERT_EQ(pool.size(), 1u);
+  EXPECT_LT(pool.tracks()[0].position.norm() - 1.0f, kFollowTolerance);
+  EXPECT_LT(pool.tracks()[0].visible, 0.25f);
+  for (int i = 1; i <= 10; ++i) {
+    box.center.y() = 0.005f * i;
+    pool.Update(Render({box}));
+  }
+  EXPECT_TRUE(pool.DropLost().empty());
+  EXPECT_NEAR(pool.tracks()[0].position.y(), 0.05f, kFollowTolerance);
+}
+
+// An object taken away is lost after lost_after_frames unsupported frames.
+TEST(TrackerPoolTest, LosesARemovedObject) {
+  TrackerOptions options;
+  options.lost_after_frames = 10;
+  TrackerPool pool(options);
+  Frame first = Render({Patch{{0.0f, 0.0f}, 0.04f, 1.0f, kRed}});
+  const TrackId id = pool.Seed(first, PixelsAt(first, 1.0f));
+  const Frame empty = Render({});
+  for (int i = 0; i < 9; ++i) {
+    pool.Update(empty);
+    EXPECT_TRUE(pool.DropLost().empty()) << "frame " << i;
+  }
+  pool.Update(empty);
+  EXPECT_EQ(pool.DropLost(), std::vector<TrackId>{id});
+  EXPECT_EQ(pool.size(), 0u);
+}
+
+// Two touching objects of different colours keep their own tracks when one
+// slides away from the other (the case where segmentation merges them).
+TEST(TrackerPoolTest, KeepsTouchingObjectsApart) {
+  TrackerPool pool(TrackerOptions{});
+  Patch red{{-0.04f, 0.0f}, 0.04f, 1.0f, kRed};
+  Patch blue{{0.04f, 0.0f}, 0.04f, 1.0f, kBlue};
+  Frame first = Render({red, blue});
+  std::vector<int> red_pixels, blue_pixels;
+  for (int i : PixelsAt(first, 1.0f)) (first.colors[i] == kRed ? red_pixels : blue_pixels).push_back(i);
+  pool.Seed(first, red_pixels);
+  pool.Seed(first, blue_pixels);
+  for (int i = 1; i <= 20; ++i) {
+    blue.center.x() = 0.04f + 0.005f * i;
+    pool.Update(Render({red, blue}));
+  }
+  const std::vector<TrackState> tracks = pool.tracks();
+  ASSERT_EQ(tracks.size(), 2u);
+  EXPECT_NEAR(tracks[0].position.x(), -0.04f, kFollowTolerance);
+  EXPECT_NEAR(tracks[1].position.x(), 0.14f, kFollowTolerance);
+}
+
+TEST(TrackerPoolTest, SameSeedSameTracks) {
+  auto run = [] {
+    TrackerPool pool(TrackerOptions{});
+    Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+    Frame first = Render({box});
+    pool.Seed(first, PixelsAt(first, 1.0f));
+    for (int i = 1; i <= 5; ++i) {
+      box.center.x() = 0.01f * i;
+      pool.Update(Render({box}));
+    }
+    return pool.tracks()[0].position;
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace
+}  // namespace anchoring::perception

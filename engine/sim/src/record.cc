@@ -44,7 +44,7 @@ Status WritePcd(const Frame& frame, const fs::path& path) {
   try {
     if (pcl::io::savePCDFileBinaryCompressed(path.string(), cloud) < 0)
       return FailedPreconditionError("cannot write '" + path.string() + "'").WithDetail("path", path.string());
-  } catch (const pcl::PCLException& e) {
+  } catch (const pcl::PCLException&) {
     return FailedPreconditionError("cannot write '" + path.string() + "'").WithDetail("path", path.string());
   }
   return OkStatus();

@@ -213,6 +213,7 @@ Renderer::Renderer(RendererOptions options) : options_(std::move(options)) {
   const NoiseOptions& n = options_.noise;
   ANCHORING_THROW_UNLESS(n.min_range >= 0 && n.max_range > n.min_range, n.min_range, n.max_range);
   ANCHORING_THROW_UNLESS(n.quantization >= 0 && n.color_sigma >= 0, n.quantization, n.color_sigma);
+  ANCHORING_THROW_UNLESS(n.edge_threshold >= 0 && n.projector_baseline >= 0, n.edge_threshold, n.projector_baseline);
   for (float p : {n.edge_dropout_far, n.edge_dropout_near, n.glass_dropout, n.metal_dropout})
     ANCHORING_THROW_UNLESS(p >= 0 && p <= 1, p);
 }

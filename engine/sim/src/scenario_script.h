@@ -70,7 +70,8 @@ class ScriptBuilder {
   /// Tremor on the moved object while it is off the table, [start, end].
   void AddTremor(int index, double start, double end);
   /// The hand: at rest until reach_start, reaches the object's grip by grasp,
-  /// holds it until release, back at rest retreat seconds later.
+  /// holds it until release, back at rest retreat seconds later. Call it
+  /// once the object's track and tremor are final: the hand follows a copy.
   void Hold(int index, double reach_start, double grasp, double release, double retreat);
   /// Adds the distractors and sets the action window and the duration (the
   /// last motion plus `idle_end` seconds).

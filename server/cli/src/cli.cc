@@ -1,5 +1,6 @@
 #include "anchoring/cli/cli.h"
 
+#include <cctype>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -27,11 +28,19 @@ int UsageError(const char* command, const std::string& message) {
 
 namespace {
 
+// " WHAT" for a command that takes one bare argument (named by its option).
+std::string Positional(const Command& c) {
+  if (c.positional == nullptr) return "";
+  std::string name = c.positional;
+  for (char& ch : name) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  return " " + name;
+}
+
 void PrintHelp(std::ostream& out) {
   out << "anchord " ANCHORING_VERSION " - a perceptual-anchoring daemon for home robots\n\n"
       << "Usage: anchord COMMAND [flags]\n       anchord --help | --version\n\nCommands:\n";
   for (const Command& c : Commands()) out << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
-  for (const Command& c : Commands()) out << "\n" << "anchord " << c.name << " flags" << c.flags();
+  for (const Command& c : Commands()) out << "\n" << "anchord " << c.name << Positional(c) << " flags:\n" << c.flags();
   out << "\nExit codes: 0 ok, 1 runtime failure (missing file or device, port in use), 2 usage error.\n";
 }
 
@@ -57,7 +66,8 @@ int Main(int argc, char** argv) {
     po::options_description desc = command.flags();
     for (const std::string& a : args) {
       if (a == "--help" || a == "-h") {
-        std::cout << "Usage: anchord " << command.name << " [flags]\n" << command.summary << "\n" << desc;
+        std::cout << "Usage: anchord " << command.name << Positional(command) << " [flags]\n" << command.summary << "\n"
+                  << desc;
         return kExitOk;
       }
     }

@@ -155,6 +155,8 @@ TEST(ScenarioTest, SeedDeterminesTheScript) {
   EXPECT_NE(a.objects()[0].pose.position, c.objects()[0].pose.position);
 }
 
+// Unknown scenarios and distractor counts are invalid arguments with a
+// message for the user; in-range counts give exactly that many distractors.
 TEST(ScenarioTest, BadNamesAndCountsAreInvalidArguments) {
   const Status unknown = Scenario::Make("juggle", 1).status();
   EXPECT_EQ(unknown.code(), StatusCode::kInvalidArgument);

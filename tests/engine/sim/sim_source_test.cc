@@ -37,6 +37,7 @@ bool SameBits(const Frame& a, const Frame& b) {
          a.colors == b.colors && a.truth->labels == b.truth->labels;
 }
 
+// description() names the scenarios in play order and the first seed.
 TEST(SimSourceTest, DescribesItsScenariosAndSeed) {
   SimSourceOptions options;
   EXPECT_EQ(SimSource(options).description(), "sim:pour,stir,put,grate,slice (seed 1)");
@@ -45,6 +46,8 @@ TEST(SimSourceTest, DescribesItsScenariosAndSeed) {
   EXPECT_EQ(SimSource(options).description(), "sim:stir (seed 7)");
 }
 
+// Open() rejects unknown names and an empty list (exact text, detail
+// "source"); Next() before Open() is a failed precondition.
 TEST(SimSourceTest, RejectsUnknownScenariosAndUseBeforeOpen) {
   SimSource unknown(Options({"pour", "fry"}, false));
   const Status s = unknown.Open();

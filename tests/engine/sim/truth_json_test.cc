@@ -134,6 +134,9 @@ TEST(TruthJsonTest, WriteScenarioRecordsFramesAndTruth) {
   fs::remove_all(dir);
 }
 
+// Bad requests fail before anything is written: an unknown scenario or zero
+// frames are invalid arguments (naming the field), an impossible directory a
+// failed precondition.
 TEST(TruthJsonTest, WriteScenarioRejectsBadRequests) {
   RecordOptions options;
   options.scenario = "boil";

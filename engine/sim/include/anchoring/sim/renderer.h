@@ -23,7 +23,7 @@
 //    sensor noise for improved 3D reconstruction and tracking" (3DIMPVT 2012),
 //    eq. for sigma_z: 0.0012 + 0.0019 (z - 0.4)^2 m (+ their incidence term);
 //  - quantisation of z to 1 mm, the unit of OpenNI's uint16 depth. A real
-//    Kinect's steps are coarser (disparity steps, about 2.5 mm at 1 m and
+//    Kinect's steps are coarser (1/8-pixel disparity steps, about 3 mm at 1 m and
 //    1 cm at 2 m), but they are already part of the noise Nguyen et al.
 //    measured, so the steps are kept fine: the total noise then matches the
 //    model (1 mm steps add under 2% at 1 m). Lateral noise is not modelled.

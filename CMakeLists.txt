@@ -13,9 +13,10 @@ option(ANCHORING_BUILD_TESTS "Build unit, API and smoke tests" ON)
 # Every third-party dependency is found once, here.
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)  # Beast/Asio are header-only
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation filters search kdtree octree tracking)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)                      # PCL's tracker (the benchmark baseline)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 

@@ -3,4 +3,7 @@
 add_subdirectory(core)
 add_subdirectory(sensor)
 add_subdirectory(sim)
+add_subdirectory(perception)
+add_subdirectory(anchors)
+add_subdirectory(history)
 add_subdirectory(pipeline)

@@ -1,6 +1,8 @@
-# pipeline: the one place that wires the stages and owns their threads; also
-# turns --source specs into FrameSources.
-# Depends on: core, sensor, sim (and every later engine module).
+# pipeline: the one place that wires the stages (source -> perception ->
+# anchoring -> history) and owns their threads; also turns --source specs into
+# FrameSources.
+# Depends on: core, sensor, sim, perception, anchors, history.
 anchoring_add_library(pipeline
-  SRCS    src/engine.cc src/source_factory.cc
-  PUBLIC  anchoring::core anchoring::sensor anchoring::sim)
+  SRCS    src/engine.cc src/source_factory.cc src/classifier_training.cc
+  PUBLIC  anchoring::core anchoring::sensor anchoring::sim anchoring::perception anchoring::anchors
+          anchoring::history)

@@ -3,7 +3,6 @@
 #include <cstdio>
 
 #include "anchoring/core/log.h"
-#include "anchoring/perception/detections.h"
 
 namespace anchoring::pipeline {
 
@@ -48,6 +47,7 @@ Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions option
       clock_(clock),
       player_(std::move(source), options.playback, clock),
       store_(std::move(store)),
+      perceiver_(options.perceiver, options.classifier),
       anchorer_(options.anchorer),
       snapshot_(anchorer_.snapshot()) {
   status_.source = player_.source().description();
@@ -56,9 +56,11 @@ Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions option
 }
 
 PerceptSet Engine::Perceive(const Frame& frame) {
-  if (!frame.organized()) return perception::PerceptsFromDetections(frame);
-  // Organized RGB-D frames go through segmentation, classification and
-  // tracking once the perception stage is wired here (issue 4).
+  Result<PerceptSet> percepts = perceiver_.Perceive(frame);
+  if (percepts.ok()) return std::move(percepts).value();
+  // A malformed frame is logged and skipped: anchoring sees an empty frame,
+  // so lifespans still run.
+  LOG_WARNING << "frame " << frame.sequence << ": " << percepts.status();
   PerceptSet none;
   none.frame_sequence = frame.sequence;
   none.stamp = frame.stamp;

@@ -1,10 +1,15 @@
 // anchord serve: build the Engine and the Server, run until SIGINT or SIGTERM.
+#include <array>
+#include <cmath>
 #include <csignal>
+#include <sstream>
 #include <filesystem>
 #include <iostream>
 #include <pthread.h>
 
 #include "anchoring/core/log.h"
+#include "anchoring/perception/dnn_classifier.h"
+#include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/pipeline/source_factory.h"
 #include "anchoring/server/server.h"
@@ -24,7 +29,23 @@ struct ServeConfig {
   std::string data_dir;
   std::string db;
   LogLevel log_level = LogLevel::kInfo;
+  std::string classifier = "builtin";  // builtin, dnn or none
+  perception::DnnClassifierOptions dnn;
+  bool track = true;
 };
+
+// "104,117,123": the per-channel mean the network subtracts, in its channel order.
+Result<std::array<double, 3>> ParseMean(const std::string& text) {
+  std::array<double, 3> mean{};
+  std::istringstream in(text);
+  char comma = ',';
+  for (int i = 0; i < 3; ++i) {
+    if ((i > 0 && !(in >> comma && comma == ',')) || !(in >> mean[i]) || !std::isfinite(mean[i]))
+      return InvalidArgumentError("--dnn-mean '" + text + "' is not three numbers, such as 104,117,123");
+  }
+  if (!(in >> std::ws).eof()) return InvalidArgumentError("--dnn-mean '" + text + "' has more than three numbers");
+  return mean;
+}
 
 Result<LogLevel> ParseLogLevel(const std::string& text) {
   if (text == "debug") return LogLevel::kDebug;
@@ -59,6 +80,21 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   c.data_dir = vm.count("data-dir") ? vm["data-dir"].as<std::string>() : DefaultDataDir();
   c.db = vm.count("db") ? vm["db"].as<std::string>() : c.data_dir + "/anchord.db";
   ANCHORING_ASSIGN_OR_RETURN(c.log_level, ParseLogLevel(vm["log-level"].as<std::string>()));
+  c.classifier = vm["classifier"].as<std::string>();
+  if (c.classifier != "builtin" && c.classifier != "dnn" && c.classifier != "none")
+    return InvalidArgumentError("--classifier '" + c.classifier + "' is not builtin, dnn or none");
+  if (c.classifier == "dnn") {
+    if (!vm.count("dnn-model") || !vm.count("dnn-labels"))
+      return InvalidArgumentError("--classifier dnn needs --dnn-model and --dnn-labels");
+    c.dnn.model = vm["dnn-model"].as<std::string>();
+    c.dnn.labels = vm["dnn-labels"].as<std::string>();
+    if (vm.count("dnn-config")) c.dnn.config = vm["dnn-config"].as<std::string>();
+    c.dnn.input_width = c.dnn.input_height = vm["dnn-size"].as<int>();
+    c.dnn.swap_rb = vm.count("dnn-swap-rb") > 0;
+    c.dnn.scale = vm["dnn-scale"].as<double>();
+    ANCHORING_ASSIGN_OR_RETURN(c.dnn.mean, ParseMean(vm["dnn-mean"].as<std::string>()));
+  }
+  c.track = vm.count("no-tracking") == 0;
   return c;
 }
 
@@ -85,8 +121,19 @@ po::options_description ServeFlags() {
       ("bind", po::value<std::string>()->default_value("127.0.0.1"), "address to listen on")
       ("http-threads", po::value<int>()->default_value(1), "threads serving HTTP")
       ("data-dir", po::value<std::string>(), "where anchord keeps its files (default $XDG_DATA_HOME/anchord)")
-      ("db", po::value<std::string>(), "the SQLite history database (default DATA_DIR/anchord.db)")
+      ("db", po::value<std::string>(), "the SQLite history database (default DATA_DIR/anchord.db; '' keeps none)")
       ("log-level", po::value<std::string>()->default_value("info"), "debug, info, warning or error")
+      ("classifier", po::value<std::string>()->default_value("builtin"),
+       "category classifier: builtin (trained on the simulated kitchen at first start, cached in DATA_DIR/models), "
+       "dnn (an ImageNet network you supply), or none")
+      ("dnn-model", po::value<std::string>(), "--classifier dnn: the .onnx or .caffemodel file")
+      ("dnn-config", po::value<std::string>(), "--classifier dnn: the Caffe .prototxt (not for ONNX)")
+      ("dnn-labels", po::value<std::string>(), "--classifier dnn: labels, one per line or synset_words.txt")
+      ("dnn-size", po::value<int>()->default_value(224), "--classifier dnn: input width and height")
+      ("dnn-mean", po::value<std::string>()->default_value("104,117,123"), "--classifier dnn: per-channel mean")
+      ("dnn-scale", po::value<double>()->default_value(1.0), "--classifier dnn: scale after the mean")
+      ("dnn-swap-rb", "--classifier dnn: the network takes RGB (most ONNX models)")
+      ("no-tracking", "percepts are the segmented clusters only, without particle filters")
       ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
   return d;
 }
@@ -110,8 +157,37 @@ int RunServe(const po::variables_map& vm) {
       pipeline::MakeFrameSource(config.source, config.recorded, config.seed);
   if (!source.ok()) return UsageError("serve", source.status().message());
   SystemClock clock;
+  pipeline::EngineOptions engine_options;
+  engine_options.playback = config.playback;
+  engine_options.db_path = config.db;
+  engine_options.perceiver.track = config.track;
+  if (config.classifier == "builtin") {
+    auto classifier = pipeline::LoadOrTrainBuiltinClassifier(
+        std::filesystem::path(config.data_dir) / "models" / "builtin_classifier-v1.json",
+        engine_options.perceiver.segmenter);
+    if (!classifier.ok()) {
+      std::cerr << "anchord serve: " << classifier.status().message() << "\n";
+      return kExitFailure;
+    }
+    engine_options.classifier = std::move(classifier).value();
+  } else if (config.classifier == "dnn") {
+    auto classifier = perception::LoadDnnClassifier(config.dnn);
+    if (!classifier.ok()) {
+      std::cerr << "anchord serve: " << classifier.status().message() << "\n";
+      return kExitFailure;
+    }
+    engine_options.classifier = std::move(classifier).value();
+  }
+  if (const auto folder = std::filesystem::path(config.db).parent_path(); !config.db.empty() && !folder.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(folder, ec);
+    if (ec) {
+      std::cerr << "anchord serve: cannot create the folder of --db '" << config.db << "': " << ec.message() << "\n";
+      return kExitFailure;
+    }
+  }
   Result<std::unique_ptr<pipeline::Engine>> engine =
-      pipeline::Engine::Open(std::move(source).value(), pipeline::EngineOptions{config.playback, true}, clock);
+      pipeline::Engine::Open(std::move(source).value(), engine_options, clock);
   if (!engine.ok()) {
     std::cerr << "anchord serve: " << engine.status().message() << "\n";
     return kExitFailure;

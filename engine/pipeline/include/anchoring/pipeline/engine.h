@@ -22,6 +22,7 @@
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
 #include "anchoring/history/store.h"
+#include "anchoring/perception/perceiver.h"
 #include "anchoring/sensor/frame_source.h"
 
 namespace anchoring::pipeline {
@@ -34,6 +35,9 @@ struct EngineOptions {
   /// kFailedPrecondition).
   std::string db_path;
   history::StoreOptions store;
+  perception::PerceiverOptions perceiver;
+  /// The category classifier; null leaves percepts without categories.
+  std::shared_ptr<const perception::Classifier> classifier;
 };
 
 /// What the source is doing.
@@ -106,6 +110,7 @@ class Engine {
   Clock& clock_;
   sensor::Player player_;
   std::unique_ptr<history::Store> store_;  // null without history
+  perception::Perceiver perceiver_;        // pipeline thread only
   anchors::Anchorer anchorer_;             // pipeline thread only
   mutable std::mutex snapshot_mutex_;      // guards snapshot_ (the pointer, not the set)
   std::shared_ptr<const anchors::AnchorSet> snapshot_;

@@ -3,7 +3,7 @@
 # Depends on: server, pipeline, sim (simulate, bench sim). Boost.Program_options
 # and nlohmann-json PRIVATE.
 anchoring_add_library(cli
-  SRCS    src/cli.cc src/config.cc src/serve.cc src/simulate.cc src/bench.cc
+  SRCS    src/cli.cc src/config.cc src/serve.cc src/simulate.cc src/bench.cc src/bench_perception.cc
   PUBLIC  anchoring::server anchoring::pipeline
   PRIVATE anchoring::sim Boost::program_options nlohmann_json::nlohmann_json)
 target_compile_definitions(anchoring_cli PRIVATE ANCHORING_VERSION="${PROJECT_VERSION}")

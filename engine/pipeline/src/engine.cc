@@ -24,6 +24,9 @@ Result<std::unique_ptr<Engine>> Engine::Open(std::unique_ptr<sensor::FrameSource
                                              Clock& clock) {
   ANCHORING_THROW_UNLESS(source != nullptr, "null source");
   ANCHORING_RETURN_IF_ERROR(source->Open());
+  if (!options.classifier && options.make_classifier) {
+    ANCHORING_ASSIGN_OR_RETURN(options.classifier, options.make_classifier());
+  }
   std::unique_ptr<history::Store> store;
   if (!options.db_path.empty()) {
     ANCHORING_ASSIGN_OR_RETURN(store, history::Store::Open(options.db_path, options.store));

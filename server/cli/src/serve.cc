@@ -1,5 +1,8 @@
 // anchord serve: build the Engine and the Server, run until SIGINT or SIGTERM.
 #include <array>
+#include <atomic>
+#include <future>
+#include <thread>
 #include <cmath>
 #include <csignal>
 #include <sstream>
@@ -151,6 +154,25 @@ int RunServe(const po::variables_map& vm) {
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // One thread waits for them from now on. Start-up can take a while (the
+  // built-in classifier trains at first start): a stop signal then ends the
+  // process at once, as nothing is running yet; afterwards it wakes main,
+  // which stops the server and the engine in order.
+  // Static: the detached waiter may outlive this function's frame.
+  static std::atomic<bool> started{false};
+  static std::promise<int> stop_signal;
+  static sigset_t waited;
+  waited = stop_signals;
+  std::thread signal_waiter([] {
+    int signal_number = 0;
+    sigwait(&waited, &signal_number);
+    if (!started.load()) {
+      LOG_INFO << "received " << (signal_number == SIGINT ? "SIGINT" : "SIGTERM") << " while starting; exiting";
+      std::_Exit(kExitOk);
+    }
+    stop_signal.set_value(signal_number);
+  });
+  signal_waiter.detach();  // it ends with its one signal, or with the process
   std::signal(SIGPIPE, SIG_IGN);
 
   Result<std::unique_ptr<sensor::FrameSource>> source =
@@ -162,21 +184,18 @@ int RunServe(const po::variables_map& vm) {
   engine_options.db_path = config.db;
   engine_options.perceiver.track = config.track;
   if (config.classifier == "builtin") {
-    auto classifier = pipeline::LoadOrTrainBuiltinClassifier(
-        std::filesystem::path(config.data_dir) / "models" / "builtin_classifier-v1.json",
-        engine_options.perceiver.segmenter);
-    if (!classifier.ok()) {
-      std::cerr << "anchord serve: " << classifier.status().message() << "\n";
-      return kExitFailure;
-    }
-    engine_options.classifier = std::move(classifier).value();
+    const std::filesystem::path model = std::filesystem::path(config.data_dir) / "models" / "builtin_classifier-v1.json";
+    const perception::SegmenterOptions segmenter = engine_options.perceiver.segmenter;
+    engine_options.make_classifier = [model, segmenter]() -> Result<std::shared_ptr<const perception::Classifier>> {
+      ANCHORING_ASSIGN_OR_RETURN(auto classifier, pipeline::LoadOrTrainBuiltinClassifier(model, segmenter));
+      return std::shared_ptr<const perception::Classifier>(std::move(classifier));
+    };
   } else if (config.classifier == "dnn") {
-    auto classifier = perception::LoadDnnClassifier(config.dnn);
-    if (!classifier.ok()) {
-      std::cerr << "anchord serve: " << classifier.status().message() << "\n";
-      return kExitFailure;
-    }
-    engine_options.classifier = std::move(classifier).value();
+    const perception::DnnClassifierOptions dnn = config.dnn;
+    engine_options.make_classifier = [dnn]() -> Result<std::shared_ptr<const perception::Classifier>> {
+      ANCHORING_ASSIGN_OR_RETURN(auto classifier, perception::LoadDnnClassifier(dnn));
+      return std::shared_ptr<const perception::Classifier>(std::move(classifier));
+    };
   }
   if (const auto folder = std::filesystem::path(config.db).parent_path(); !config.db.empty() && !folder.empty()) {
     std::error_code ec;
@@ -200,8 +219,8 @@ int RunServe(const po::variables_map& vm) {
   LOG_INFO << "anchord " << ANCHORING_VERSION << " source=" << (*engine)->status().source << " db=" << config.db;
   (*engine)->Start();
 
-  int signal_number = 0;
-  sigwait(&stop_signals, &signal_number);
+  started = true;
+  const int signal_number = stop_signal.get_future().get();
   LOG_INFO << "received " << (signal_number == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping";
   http.Stop();
   (*engine)->Stop();

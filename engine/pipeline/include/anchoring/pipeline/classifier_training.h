@@ -18,9 +18,9 @@
 namespace anchoring::pipeline {
 
 struct ClassifierDataOptions {
-  int scenarios = 60;           // scenarios, cycling through the five actions, seeds first_seed, first_seed + 1, ...
+  int scenarios = 40;           // scenarios, cycling through the five actions, seeds first_seed, first_seed + 1, ...
   std::uint64_t first_seed = 1000;
-  int frames_per_scenario = 6;  // spread over each scenario
+  int frames_per_scenario = 5;  // spread over each scenario
   float min_purity = 0.8f;      // a cluster is a sample when this share of its pixels is one object
   perception::SegmenterOptions segmenter;
 };

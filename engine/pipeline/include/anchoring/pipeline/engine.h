@@ -13,6 +13,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -38,6 +39,9 @@ struct EngineOptions {
   perception::PerceiverOptions perceiver;
   /// The category classifier; null leaves percepts without categories.
   std::shared_ptr<const perception::Classifier> classifier;
+  /// Or a way to make one, called by Open() after the source opened (so that
+  /// a missing camera fails at once, before a classifier trains or loads).
+  std::function<Result<std::shared_ptr<const perception::Classifier>>()> make_classifier;
 };
 
 /// What the source is doing.

@@ -1,0 +1,174 @@
+// Perception against the simulator's ground truth (issue 4):
+//  - segmentation finds every object that is at least 30% visible and not
+//    touching another one (recall >= 0.95), with a median centroid error
+//    <= 1 cm (against the centroid of the object's truly visible points);
+//  - the tracker keeps the manipulated objects through contact (the spoon in
+//    the bowl, the knife in the lemon) and the hand's occlusions, with a
+//    median displacement error <= 1.5 cm, and never loses them.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <iostream>
+#include <map>
+
+#include "anchoring/core/ground_truth.h"
+#include "anchoring/perception/description.h"
+#include "anchoring/perception/perceiver.h"
+#include "anchoring/sim/scenario.h"
+#include "anchoring/sim/sim_source.h"
+
+namespace anchoring {
+namespace {
+
+constexpr double kMinRecall = 0.95;
+constexpr double kMaxMedianCentroidErrorM = 0.01;
+constexpr double kMaxMedianTrackErrorM = 0.015;
+constexpr float kTouchDepthM = 0.03f;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// The centroid of the frame's points where the truth says the object is visible.
+std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i)
+    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
+      sum += f.points[i].cast<double>();
+      ++n;
+    }
+  if (n == 0) return std::nullopt;
+  return (sum / n).cast<float>();
+}
+
+// Whether the object's mask borders another object's (or the hand's) at a
+// similar depth: then they touch, and segmentation may rightly merge them.
+bool Touches(const Frame& f, int id) {
+  const auto& labels = f.truth->labels;
+  for (int v = 1; v + 1 < f.height; ++v)
+    for (int u = 1; u + 1 < f.width; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * f.width + u;
+      if (labels[i] != id || !std::isfinite(f.points[i].z())) continue;
+      for (int d : {-1, 1, -f.width, f.width}) {
+        const std::size_t j = i + d;
+        if (labels[j] != 0 && labels[j] != id && std::isfinite(f.points[j].z()) &&
+            std::abs(f.points[j].z() - f.points[i].z()) < kTouchDepthM)
+          return true;
+      }
+    }
+  return false;
+}
+
+TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
+  perception::Segmenter segmenter(perception::SegmenterOptions{});
+  sim::Renderer renderer;
+  sim::ScenarioOptions options;
+  options.distractors = 3;  // 5 objects
+  int eligible = 0, found = 0;
+  std::vector<double> errors;
+  for (const std::string& name : sim::ScenarioNames()) {
+    Result<sim::Scenario> scenario = sim::Scenario::Make(name, 11, options);
+    ASSERT_TRUE(scenario.ok()) << scenario.status();
+    const int frames = scenario->FrameCount(30.0);
+    for (int k = 0; k < 20; ++k) {
+      const Frame f = sim::RenderScenarioFrame(*scenario, k * frames / 20, 30.0, renderer);
+      Result<perception::Segmentation> seg = segmenter.Segment(f);
+      ASSERT_TRUE(seg.ok()) << seg.status();
+      const std::vector<Percept> percepts = perception::Describe(f, *seg);
+      for (const ObjectTruth& o : f.truth->objects) {
+        if (o.projected_pixels == 0 || o.visible_pixels < 0.3 * o.projected_pixels || Touches(f, o.object_id)) continue;
+        ++eligible;
+        // The cluster with the best IoU against the object's visible mask,
+        // counting only pixels with depth (a glass bottle's middle has none).
+        int with_depth = 0;
+        for (std::size_t i = 0; i < f.points.size(); ++i)
+          with_depth += f.truth->labels[i] == o.object_id && std::isfinite(f.points[i].z());
+        double best_iou = 0;
+        std::size_t best = 0;
+        for (std::size_t c = 0; c < seg->clusters.size(); ++c) {
+          int inter = 0;
+          for (int p : seg->clusters[c]) inter += f.truth->labels[p] == o.object_id;
+          const double iou = static_cast<double>(inter) / (seg->clusters[c].size() + with_depth - inter);
+          if (iou > best_iou) {
+            best_iou = iou;
+            best = c;
+          }
+        }
+        if (best_iou < 0.5) {
+          std::map<int, int> parts;
+          if (best_iou > 0)
+            for (int p : seg->clusters[best]) ++parts[f.truth->labels[p]];
+          std::cout << name << " frame " << k << ": missed " << o.category << " (" << with_depth << " px with depth, best IoU "
+                    << best_iou << ", that cluster:";
+          for (const auto& [label, n] : parts) std::cout << " " << label << "x" << n;
+          std::cout << ")\n";
+          continue;
+        }
+        ++found;
+        if (auto truth = VisibleCentroid(f, o.object_id)) errors.push_back((percepts[best].position - *truth).norm());
+      }
+    }
+  }
+  const double recall = static_cast<double>(found) / eligible;
+  std::cout << "eligible objects " << eligible << ", found " << found << ", recall " << recall
+            << ", median centroid error " << Median(errors) * 1000 << " mm\n";
+  EXPECT_GE(recall, kMinRecall);
+  EXPECT_LE(Median(errors), kMaxMedianCentroidErrorM);
+}
+
+// Runs the Perceiver over a whole scenario and follows the tracks seeded on
+// its two objects of interest in the first frame.
+void TrackThrough(const std::string& name) {
+  Result<sim::Scenario> scenario = sim::Scenario::Make(name, 5);
+  ASSERT_TRUE(scenario.ok());
+  perception::Perceiver perceiver(perception::PerceiverOptions{}, nullptr);
+  sim::Renderer renderer;
+  const std::vector<int> ids = scenario->objects_of_interest();
+  std::map<int, TrackId> track_of;
+  std::map<int, Eigen::Vector3f> offset;  // tracked point minus the true centroid, at seeding
+  std::vector<double> errors;
+  int lost = 0;
+  const int frames = scenario->FrameCount(30.0);
+  for (int k = 0; k < frames; ++k) {
+    const Frame f = sim::RenderScenarioFrame(*scenario, k, 30.0, renderer);
+    Result<PerceptSet> percepts = perceiver.Perceive(f);
+    ASSERT_TRUE(percepts.ok());
+    std::map<int, const ObjectTruth*> truth;
+    for (const ObjectTruth& o : f.truth->objects) truth[o.object_id] = &o;
+    if (k == 0) {
+      for (int id : ids)
+        for (const Percept& p : percepts->percepts) {
+          const auto c = VisibleCentroid(f, id);
+          if (c && p.track && (p.position - *c).norm() < 0.03f) {
+            track_of[id] = *p.track;
+            offset[id] = p.position - truth[id]->position_camera;
+          }
+        }
+      ASSERT_EQ(track_of.size(), ids.size()) << name << ": objects of interest not seeded in frame 0";
+      continue;
+    }
+    const std::vector<perception::TrackState> tracks = perceiver.tracks();
+    for (int id : ids) {
+      const auto it = std::find_if(tracks.begin(), tracks.end(),
+                                   [&](const perception::TrackState& s) { return s.id == track_of[id]; });
+      if (it == tracks.end()) {
+        ++lost;
+        continue;
+      }
+      errors.push_back((it->position - (truth[id]->position_camera + offset[id])).norm());
+    }
+  }
+  std::cout << name << ": " << frames << " frames, median track error " << Median(errors) * 1000 << " mm, max "
+            << *std::max_element(errors.begin(), errors.end()) * 1000 << " mm, frames lost " << lost << "\n";
+  EXPECT_EQ(lost, 0) << name;
+  EXPECT_LE(Median(errors), kMaxMedianTrackErrorM) << name;
+}
+
+TEST(PerceptionSimTest, TracksTheSpoonInTheBowl) { TrackThrough("stir"); }
+TEST(PerceptionSimTest, TracksTheKnifeInTheLemon) { TrackThrough("slice"); }
+
+}  // namespace
+}  // namespace anchoring

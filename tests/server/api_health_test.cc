@@ -79,14 +79,20 @@ TEST_F(ApiTest, HealthReportsFramesReceived) {
   EXPECT_GT(body["last_frame_stamp"].get<double>(), 0.0);
   body.erase("uptime_s");
   body.erase("last_frame_stamp");
-  body.erase("frame_rate");  // depends on the machine's speed
+  for (const char* timing : {"frame_rate", "perception_ms", "anchoring_ms"}) {
+    EXPECT_GE(body[timing].get<double>(), 0.0) << timing;
+    body.erase(timing);  // depends on the machine's speed
+  }
   EXPECT_EQ(body, json({{"status", "ok"},
                         {"version", "9.9.9"},
                         {"source", "fake:3"},
                         {"source_state", "ended"},
                         {"frames_received", 3},
                         {"frame_width", 640},
-                        {"frame_height", 480}}));
+                        {"frame_height", 480},
+                        {"percepts", 0},
+                        {"anchors", 0},
+                        {"history", false}}));
 }
 
 TEST_F(ApiTest, UnknownRouteIs404InTheErrorShape) {

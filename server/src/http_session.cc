@@ -46,6 +46,7 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
     return DoClose();
   const std::string request_id = state_->NextRequestId();
   if (ec == http::error::body_limit) {
+    drain_after_reply_ = true;
     return Reply(Router::ErrorResponse(ResourceExhaustedError("the request body is over the limit of " +
                                                               std::to_string(state_->options.body_limit) + " bytes")
                                            .WithDetail("limit", std::to_string(state_->options.body_limit)),
@@ -91,8 +92,27 @@ void HttpSession::Reply(const ApiResponse& api, unsigned version, bool keep_aliv
 }
 
 void HttpSession::OnWrite(bool close, beast::error_code ec, std::size_t) {
+  if (!ec && close && drain_after_reply_) return DoDrain();
   if (ec || close) return DoClose();
   DoRead();
+}
+
+void HttpSession::DoDrain() {
+  constexpr std::size_t kDrainLimit = 64u << 20;
+  if (drained_ == 0) {
+    beast::error_code ignored;
+    stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ignored);
+  }
+  if (drained_ > kDrainLimit) return;  // enough: let the socket close
+  stream_.expires_after(std::chrono::seconds(2));
+  stream_.async_read_some(net::buffer(drain_buffer_),
+                          beast::bind_front_handler(&HttpSession::OnDrain, shared_from_this()));
+}
+
+void HttpSession::OnDrain(beast::error_code ec, std::size_t bytes) {
+  if (ec) return;  // EOF, timeout or reset: the session ends and closes the socket
+  drained_ += bytes;
+  DoDrain();
 }
 
 void HttpSession::DoClose() {

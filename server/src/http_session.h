@@ -7,6 +7,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <array>
 #include <memory>
 #include <optional>
 
@@ -25,12 +26,21 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void Reply(const ApiResponse& api, unsigned version, bool keep_alive);
   void OnWrite(bool close, boost::beast::error_code ec, std::size_t bytes);
   void DoClose();
+  // Lingering close: after answering a request we did not read to its end
+  // (a body over the limit), read and discard what the client still sends,
+  // for a while, so that it can finish writing and read our answer instead of
+  // getting a reset.
+  void DoDrain();
+  void OnDrain(boost::beast::error_code ec, std::size_t bytes);
 
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;
   std::shared_ptr<SharedState> state_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   boost::beast::http::response<boost::beast::http::string_body> response_;
+  bool drain_after_reply_ = false;
+  std::size_t drained_ = 0;
+  std::array<char, 16384> drain_buffer_;
 };
 
 }  // namespace anchoring::server

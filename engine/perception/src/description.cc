@@ -11,6 +11,8 @@ namespace anchoring::perception {
 namespace {
 
 constexpr float kPi = 3.14159265358979f;
+constexpr float kFootprintBinM = 0.002f;  // see HullCandidates
+constexpr float kMaxFootprintBins = 512.0f;
 
 // HSV of an 8-bit colour: hue in [0, 360), saturation and value in [0, 1].
 int HistogramBin(const Rgb8& c) {
@@ -60,6 +62,39 @@ ImageBox ProjectBox(const OrientedBox3& box, const TableFrame& table, const Fram
   return ImageBox{x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
+// The points of `footprint` that can be corners of its convex hull, up to
+// kFootprintBinM: per strip of that width along each axis, the two extreme
+// points across it. A hull corner is extreme in its strip, or within one
+// strip's width of a point that is, so the hull of these few hundred points
+// differs from the true hull by at most kFootprintBinM, and minAreaRect no
+// longer sorts ten thousand points per cluster.
+std::vector<cv::Point2f> HullCandidates(const std::vector<cv::Point2f>& footprint) {
+  if (footprint.size() < 64) return footprint;
+  cv::Point2f lo = footprint.front(), hi = footprint.front();
+  for (const cv::Point2f& p : footprint) {
+    lo.x = std::min(lo.x, p.x), lo.y = std::min(lo.y, p.y);
+    hi.x = std::max(hi.x, p.x), hi.y = std::max(hi.y, p.y);
+  }
+  const float bin = std::max(kFootprintBinM, std::max(hi.x - lo.x, hi.y - lo.y) / kMaxFootprintBins);
+  const int nx = static_cast<int>((hi.x - lo.x) / bin) + 1, ny = static_cast<int>((hi.y - lo.y) / bin) + 1;
+  constexpr int kNone = -1;
+  // Per strip: index of the point with the smallest and the largest coordinate across it.
+  std::vector<int> row_min(ny, kNone), row_max(ny, kNone), col_min(nx, kNone), col_max(nx, kNone);
+  for (int i = 0; i < static_cast<int>(footprint.size()); ++i) {
+    const cv::Point2f& p = footprint[i];
+    const int r = static_cast<int>((p.y - lo.y) / bin), c = static_cast<int>((p.x - lo.x) / bin);
+    if (row_min[r] == kNone || p.x < footprint[row_min[r]].x) row_min[r] = i;
+    if (row_max[r] == kNone || p.x > footprint[row_max[r]].x) row_max[r] = i;
+    if (col_min[c] == kNone || p.y < footprint[col_min[c]].y) col_min[c] = i;
+    if (col_max[c] == kNone || p.y > footprint[col_max[c]].y) col_max[c] = i;
+  }
+  std::vector<cv::Point2f> candidates;
+  for (const std::vector<int>* extremes : {&row_min, &row_max, &col_min, &col_max})
+    for (int i : *extremes)
+      if (i != kNone) candidates.push_back(footprint[i]);
+  return candidates;
+}
+
 Percept DescribeCluster(const Frame& frame, const std::vector<int>& cluster, const TableFrame& table) {
   Percept percept;
   percept.point_count = static_cast<int>(cluster.size());
@@ -81,7 +116,7 @@ Percept DescribeCluster(const Frame& frame, const std::vector<int>& cluster, con
 
   // The smallest rectangle around the footprint (rotating calipers over its
   // convex hull, Toussaint 1983). Its long side gives the yaw.
-  const cv::RotatedRect rect = cv::minAreaRect(footprint);
+  const cv::RotatedRect rect = cv::minAreaRect(HullCandidates(footprint));
   cv::Point2f corners[4];
   rect.points(corners);
   const cv::Point2f side_a = corners[1] - corners[0], side_b = corners[2] - corners[1];

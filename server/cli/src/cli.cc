@@ -16,6 +16,8 @@ const std::vector<Command>& Commands() {
       {"simulate", "record one simulated scenario as PCD frames plus its ground truth", &SimulateFlags,
        &RunSimulate},
       {"bench", "measure one part of anchord and print a JSON line: bench sim, bench perception", &BenchFlags, &RunBench, "what"},
+      {"segment", "segment one organized .pcd cloud: the table, the objects, each stage's ms", &SegmentFlags, &RunSegment,
+       "file"},
   };
   return kCommands;
 }

@@ -34,6 +34,9 @@ int RunSimulate(const po::variables_map& flags);
 po::options_description BenchFlags();
 int RunBench(const po::variables_map& flags);
 
+po::options_description SegmentFlags();
+int RunSegment(const po::variables_map& flags);
+
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);
 

@@ -8,3 +8,8 @@ target_link_libraries(perception_synthetic_table PUBLIC anchoring::core)
 anchoring_add_test(perception_segmenter_test SRCS segmenter_test.cc
                    DEPS anchoring::perception perception_synthetic_table pcl_common pcl_segmentation LABEL unit)
 target_include_directories(perception_segmenter_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+anchoring_add_test(perception_description_test SRCS description_test.cc
+                   DEPS anchoring::perception perception_synthetic_table LABEL unit)
+anchoring_add_test(perception_real_clouds_test SRCS real_clouds_test.cc
+                   DEPS anchoring::perception anchoring::sensor pcl_common pcl_io LABEL unit)
+target_include_directories(perception_real_clouds_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -124,7 +124,8 @@ struct Store::Impl {
     return OkStatus();
   }
 
-  Status WriteAnchor(const Anchor& a, Time t) {
+  // Inserts or updates the anchor's row; learns its key.
+  Status UpsertAnchor(const Anchor& a) {
     upsert_anchor.Bind(1, a.anchor_id.value());
     upsert_anchor.Bind(2, a.category);
     upsert_anchor.Bind(3, a.confidence);
@@ -137,8 +138,11 @@ struct Store::Impl {
     Status status;
     if (upsert_anchor.Step(&status)) anchor_keys[a.anchor_id.value()] = upsert_anchor.Int(0);
     upsert_anchor.Reset();
-    ANCHORING_RETURN_IF_ERROR(status);
-    // Static attribute values are recorded when they change.
+    return status;
+  }
+
+  // Records a change of the static attributes (category, confidence) at t.
+  Status RecordStatic(const Anchor& a, Time t) {
     auto& last = last_static[a.anchor_id.value()];
     const std::int64_t key = anchor_keys[a.anchor_id.value()];
     if (last.first != a.category) {
@@ -160,8 +164,33 @@ struct Store::Impl {
     return OkStatus();
   }
 
+  // The latest state of each anchor changed in this transaction, written once
+  // at its end: a tracked anchor changes every frame, its row need not.
+  std::map<std::string, Anchor> pending_rows;
+
+  Status FlushPendingRow(const std::string& anchor_id) {
+    const auto it = pending_rows.find(anchor_id);
+    if (it == pending_rows.end()) return OkStatus();
+    Status status = UpsertAnchor(it->second);
+    pending_rows.erase(it);
+    return status;
+  }
+
+  Status FlushPendingRows() {
+    for (const auto& [id, anchor] : pending_rows) ANCHORING_RETURN_IF_ERROR(UpsertAnchor(anchor));
+    pending_rows.clear();
+    return OkStatus();
+  }
+
   Status WriteDelta(const AnchorDelta& d) {
-    for (const Anchor& a : d.changed) ANCHORING_RETURN_IF_ERROR(WriteAnchor(a, d.stamp));
+    for (const Anchor& a : d.changed) {
+      if (!anchor_keys.count(a.anchor_id.value())) {
+        ANCHORING_RETURN_IF_ERROR(UpsertAnchor(a));  // a new anchor: its key is needed now
+      } else {
+        pending_rows[a.anchor_id.value()] = a;
+      }
+      ANCHORING_RETURN_IF_ERROR(RecordStatic(a, d.stamp));
+    }
     for (const AnchorDelta::NewSample& s : d.samples) {
       const auto key = anchor_keys.find(s.anchor_id.value());
       if (key == anchor_keys.end()) continue;  // an anchor the delta did not describe: nothing to attach to
@@ -192,6 +221,7 @@ struct Store::Impl {
       ANCHORING_RETURN_IF_ERROR(insert_event.Run());
       ++stats.events_written;
       if (e.kind == EventKind::kDelete) {
+        ANCHORING_RETURN_IF_ERROR(FlushPendingRow(e.anchor_id.value()));  // its last state, then the deletion
         delete_anchor.Bind(1, e.anchor_id.value());
         delete_anchor.Bind(2, Micros(e.stamp));
         ANCHORING_RETURN_IF_ERROR(delete_anchor.Run());
@@ -218,14 +248,25 @@ struct Store::Impl {
       // (sooner when stopping or someone flushes), then write it in one
       // transaction. A crash loses at most this window.
       queue_changed.wait_for(lock, options.commit_interval, [&] { return stopping || flush_waiters > 0; });
+      // At most kMaxBatch deltas per transaction, so that a backlog is written
+      // in bounded steps and the WAL stays small.
+      constexpr std::size_t kMaxBatch = 600;  // 20 s at 30 frames/s
       std::deque<AnchorDelta> batch;
-      batch.swap(queue);
+      if (queue.size() <= kMaxBatch) {
+        batch.swap(queue);
+      } else {
+        batch.insert(batch.end(), std::make_move_iterator(queue.begin()),
+                     std::make_move_iterator(queue.begin() + kMaxBatch));
+        queue.erase(queue.begin(), queue.begin() + kMaxBatch);
+      }
       lock.unlock();
       Status status = writer_db.Exec("BEGIN IMMEDIATE", "cannot begin a transaction");
       for (const AnchorDelta& d : batch) {
         if (!status.ok()) break;
         status = WriteDelta(d);
       }
+      if (status.ok()) status = FlushPendingRows();
+      pending_rows.clear();
       status = status.ok() ? writer_db.Exec("COMMIT", "cannot commit") : status;
       if (!status.ok()) {
         writer_db.Exec("ROLLBACK", "rollback").ok();
@@ -245,7 +286,7 @@ Result<std::unique_ptr<Store>> Store::Open(const std::string& path, StoreOptions
   impl->options = options;
   ANCHORING_RETURN_IF_ERROR(impl->writer_db.Open(path, /*read_only=*/false));
   ANCHORING_RETURN_IF_ERROR(impl->writer_db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; "
-                                                 "PRAGMA foreign_keys = ON;",
+                                                 "PRAGMA foreign_keys = ON; PRAGMA cache_size = -16384;",
                                                  "cannot configure the database"));
   {
     // Quick check that this is a database we can read at all.

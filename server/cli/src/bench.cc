@@ -100,6 +100,7 @@ const std::vector<Bench>& Benches() {
   static const std::vector<Bench> kBenches = {
       {"sim", "the simulated kitchen's renderer: 640x480, N objects + hand and arm, one thread", &RunSimBench},
       {"perception", "segmentation, tracking and classification of sim frames vs stock PCL", &RunPerceptionBench},
+      {"history", "SQLite history: 20 anchors at 30 frames/s, 10 minutes; reads of one anchor", &RunHistoryBench},
   };
   return kBenches;
 }
@@ -109,7 +110,7 @@ const std::vector<Bench>& Benches() {
 po::options_description BenchFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception")
+      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history")
       ("frames", po::value<int>()->default_value(300), "frames to measure")
       ("objects", po::value<int>()->default_value(6), "sim: objects on the table, besides the hand and arm");
   return d;

@@ -39,6 +39,7 @@ int RunSegment(const po::variables_map& flags);
 
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);
+int RunHistoryBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);

@@ -61,6 +61,10 @@ void SetClustersFromLabels(const std::vector<std::uint32_t>& ids, Segmentation& 
   std::vector<std::vector<int>> groups(static_cast<std::size_t>(max_id) + 1);
   for (std::size_t i = 0; i < ids.size(); ++i)
     if (ids[i] != 0) groups[ids[i]].push_back(static_cast<int>(i));
+  SetClustersFromGroups(groups, ids.size(), segmentation);
+}
+
+void SetClustersFromGroups(std::vector<std::vector<int>>& groups, std::size_t pixel_count, Segmentation& segmentation) {
   std::vector<std::size_t> order;
   for (std::size_t g = 1; g < groups.size(); ++g)
     if (!groups[g].empty()) order.push_back(g);
@@ -69,9 +73,9 @@ void SetClustersFromLabels(const std::vector<std::uint32_t>& ids, Segmentation& 
     return groups[a].front() < groups[b].front();
   });
   segmentation.clusters.clear();
-  segmentation.labels.assign(ids.size(), 0);
+  segmentation.labels.assign(pixel_count, 0);
   for (std::size_t k = 0; k < order.size() && k < std::numeric_limits<std::uint16_t>::max(); ++k) {
-    for (int i : groups[order[k]]) segmentation.labels[i] = static_cast<std::uint16_t>(k + 1);
+    for (int i : groups[order[k]]) segmentation.labels[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(k + 1);
     segmentation.clusters.push_back(std::move(groups[order[k]]));
   }
 }

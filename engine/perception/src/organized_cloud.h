@@ -43,6 +43,10 @@ Eigen::Vector4f FacingCamera(const Eigen::Vector4f& plane);
 /// are renumbered largest first (ties by first pixel), pixel indices ascending.
 void SetClustersFromLabels(const std::vector<std::uint32_t>& ids, Segmentation& segmentation);
 
+/// The same from pixel lists, groups[id] ascending (groups[0] and empty groups
+/// are ignored); the lists are moved out.
+void SetClustersFromGroups(std::vector<std::vector<int>>& groups, std::size_t pixel_count, Segmentation& segmentation);
+
 }  // namespace anchoring::perception::internal
 
 #endif  // ANCHORING_PERCEPTION_SRC_ORGANIZED_CLOUD_H_

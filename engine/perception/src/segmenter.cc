@@ -48,6 +48,10 @@ struct Segmenter::Scratch {
   Cloud::Ptr cloud{new Cloud};           // decimated points
   Cloud::Ptr candidates{new Cloud};      // decimated points on the table; NaN elsewhere
   Normals::Ptr normals{new Normals};
+  Cloud::Ptr plane_cloud{new Cloud};     // every plane_subsample-th decimated point, for the plane search
+  Normals::Ptr plane_normals{new Normals};
+  Normals sparse_normals;                // normals at the indices below, in their order
+  pcl::IndicesPtr plane_indices{new pcl::Indices}, cluster_indices{new pcl::Indices};
   Labels::Ptr plane_labels{new Labels};
   Labels cluster_labels;
   std::vector<pcl::PointIndices> plane_label_indices, cluster_label_indices;
@@ -58,7 +62,8 @@ struct Segmenter::Scratch {
   std::vector<Rgb8> colours;             // decimated colours
   std::vector<std::uint32_t> grid_ids;   // per decimated pixel: 0 none, k cluster
   std::vector<std::uint32_t> euclidean_ids;  // grid_ids before refinement
-  std::vector<std::uint32_t> full_ids;   // per full-resolution pixel
+  std::vector<int> row_first, row_last;  // per decimated row: first and last labelled column
+  std::vector<std::vector<int>> groups;  // per id: full-resolution pixels
   std::vector<int> counts;               // per id: pixels
   pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> normal_estimation;
   pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> plane_segmentation;
@@ -70,6 +75,7 @@ struct Segmenter::Scratch {
 Segmenter::Segmenter(SegmenterOptions options) : options_(options), scratch_(std::make_unique<Scratch>()) {
   const SegmenterOptions& o = options_;
   ANCHORING_THROW_UNLESS(o.decimation >= 1 && o.decimation <= 8, o.decimation);
+  ANCHORING_THROW_UNLESS(o.plane_subsample >= 1 && o.plane_subsample <= 8, o.plane_subsample);
   ANCHORING_THROW_UNLESS(o.normal_max_depth_change > 0, o.normal_max_depth_change);
   ANCHORING_THROW_UNLESS(o.normal_smoothing >= 1, o.normal_smoothing);
   ANCHORING_THROW_UNLESS(o.min_plane_inliers >= 3, o.min_plane_inliers);
@@ -95,8 +101,6 @@ Segmenter::Segmenter(SegmenterOptions options) : options_(options), scratch_(std
   s.normal_estimation.setNormalEstimationMethod(s.normal_estimation.AVERAGE_3D_GRADIENT);
   s.normal_estimation.setMaxDepthChangeFactor(o.normal_max_depth_change);
   s.normal_estimation.setNormalSmoothingSize(std::max(1.0f, o.normal_smoothing / d));
-  s.plane_segmentation.setMinInliers(
-      static_cast<unsigned>(std::max(3, o.min_plane_inliers / (o.decimation * o.decimation))));
   s.plane_segmentation.setAngularThreshold(o.plane_angular_threshold_deg * static_cast<float>(M_PI) / 180.0f);
   s.plane_segmentation.setDistanceThreshold(o.plane_distance_threshold_m);
   s.comparator->setDistanceThreshold(o.cluster_distance_threshold_m * d, false);
@@ -120,26 +124,8 @@ Result<Segmentation> Segmenter::Segment(const Frame& frame) {
   }
 }
 
-Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
-  using Clock = std::chrono::steady_clock;
+std::size_t Segmenter::FindTable(bool subsampled, int min_inliers) {
   Scratch& s = *scratch_;
-  const SegmenterOptions& o = options_;
-  const int d = o.decimation;
-  Segmentation out;
-  out.width = frame.width;
-  out.height = frame.height;
-
-  // 1. Normals on the decimated cloud.
-  auto start = Clock::now();
-  internal::Decimate(frame, d, *s.cloud);
-  const int gw = static_cast<int>(s.cloud->width), gh = static_cast<int>(s.cloud->height);
-  const std::size_t grid_size = static_cast<std::size_t>(gw) * gh;
-  s.normal_estimation.setInputCloud(s.cloud);
-  s.normal_estimation.compute(*s.normals);
-  out.times.normals_ms = MillisecondsSince(start);
-
-  // 2. The table: the plane with the most inliers.
-  start = Clock::now();
   s.plane_coefficients.clear();
   s.plane_inliers.clear();
   s.plane_centroids.clear();
@@ -149,15 +135,80 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   // trusts every label to start invalid; stale labels from the previous frame
   // send it out of bounds. So the reused label clouds are emptied first.
   s.plane_labels->clear();
-  s.plane_segmentation.setInputNormals(s.normals);
-  s.plane_segmentation.setInputCloud(s.cloud);
+  s.plane_segmentation.setMinInliers(static_cast<unsigned>(min_inliers));
+  s.plane_segmentation.setInputNormals(subsampled ? s.plane_normals : s.normals);
+  s.plane_segmentation.setInputCloud(subsampled ? s.plane_cloud : s.cloud);
   s.plane_segmentation.segment(s.plane_coefficients, s.plane_inliers, s.plane_centroids, s.plane_covariances,
                                *s.plane_labels, s.plane_label_indices);
   std::size_t best = s.plane_inliers.size();
   for (std::size_t i = 0; i < s.plane_inliers.size(); ++i)
     if (best == s.plane_inliers.size() || s.plane_inliers[i].indices.size() > s.plane_inliers[best].indices.size())
       best = i;
-  out.times.plane_ms = MillisecondsSince(start);
+  return best;
+}
+
+Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
+  using Clock = std::chrono::steady_clock;
+  Scratch& s = *scratch_;
+  const SegmenterOptions& o = options_;
+  const int d = o.decimation;
+  Segmentation out;
+  out.width = frame.width;
+  out.height = frame.height;
+
+  // 1. Normals on the decimated cloud. The integral images cover the whole
+  // grid (setInputCloud builds them), but normals are computed only where
+  // they are used: on the plane search's samples now, and on the clusters'
+  // samples once there are clusters (refinement); per-point normals are most
+  // of this stage's cost.
+  auto start = Clock::now();
+  internal::Decimate(frame, d, *s.cloud);
+  const int gw = static_cast<int>(s.cloud->width), gh = static_cast<int>(s.cloud->height);
+  const std::size_t grid_size = static_cast<std::size_t>(gw) * gh;
+  s.normal_estimation.setInputCloud(s.cloud);
+  const int k = o.plane_subsample;
+  const int pw = gw / k, ph = gh / k;
+  if (k > 1) {
+    s.plane_indices->clear();
+    for (int j = 0; j < ph; ++j)
+      for (int i = 0; i < pw; ++i) s.plane_indices->push_back(j * k * gw + i * k);
+    s.normal_estimation.setIndices(s.plane_indices);
+    s.normal_estimation.compute(s.sparse_normals);
+    if (static_cast<int>(s.plane_cloud->width) != pw || static_cast<int>(s.plane_cloud->height) != ph) {
+      s.plane_cloud->resize(static_cast<pcl::uindex_t>(pw), static_cast<pcl::uindex_t>(ph));
+      s.plane_normals->resize(static_cast<pcl::uindex_t>(pw), static_cast<pcl::uindex_t>(ph));
+    }
+    s.plane_cloud->is_dense = false;
+    s.plane_normals->is_dense = false;
+    for (std::size_t n = 0; n < s.plane_indices->size(); ++n) {
+      (*s.plane_cloud)[n] = (*s.cloud)[static_cast<std::size_t>((*s.plane_indices)[n])];
+      (*s.plane_normals)[n] = s.sparse_normals[n];
+    }
+  } else {
+    s.normal_estimation.setIndices(pcl::IndicesPtr());  // none: every point
+    s.normal_estimation.compute(*s.normals);
+  }
+  out.times.normals_ms = MillisecondsSince(start);
+
+  // 2. The table: the plane with the most inliers.
+  start = Clock::now();
+  // The table is large: searching for it on every plane_subsample-th sample
+  // of the normals' grid finds the same plane for a fraction of the cost.
+  std::size_t best = FindTable(k > 1, std::max(3, o.min_plane_inliers / (d * k * d * k)));
+  int plane_step = k;
+  if (best == s.plane_inliers.size() && k > 1) {
+    // A noisy table (the stereo mug scene) can fall apart into pieces on the
+    // sparser grid: search the normals' grid itself before giving up.
+    out.times.plane_ms = MillisecondsSince(start);
+    start = Clock::now();
+    s.normal_estimation.setIndices(pcl::IndicesPtr());
+    s.normal_estimation.compute(*s.normals);
+    out.times.normals_ms += MillisecondsSince(start);
+    start = Clock::now();
+    best = FindTable(false, std::max(3, o.min_plane_inliers / (d * d)));
+    plane_step = 1;
+  }
+  out.times.plane_ms += MillisecondsSince(start);
   // No plane, no table, nothing "on" it: an empty but successful segmentation.
   if (best == s.plane_inliers.size()) {
     out.labels.assign(frame.pixel_count(), 0);
@@ -165,7 +216,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   }
   const std::vector<float>& c = s.plane_coefficients[best].values;
   const Eigen::Vector4f plane = internal::FacingCamera(Eigen::Vector4f(c[0], c[1], c[2], c[3]));
-  out.table = Plane{plane, static_cast<int>(s.plane_inliers[best].indices.size()) * d * d};
+  out.table = Plane{plane, static_cast<int>(s.plane_inliers[best].indices.size()) * d * d * plane_step * plane_step};
 
   // 3. Clusters: connected components of the points on the table.
   start = Clock::now();
@@ -205,6 +256,25 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   }
   out.times.clusters_ms = MillisecondsSince(start);
 
+  // Normals for the refinement, on the clusters' samples only.
+  if (o.refine && plane_step > 1) {  // else the whole grid has its normals already
+    start = Clock::now();
+    s.cluster_indices->clear();
+    for (std::size_t i = 0; i < grid_size; ++i)
+      if (s.grid_ids[i] != 0) s.cluster_indices->push_back(static_cast<int>(i));
+    if (s.normals->width != s.cloud->width || s.normals->height != s.cloud->height)
+      s.normals->resize(s.cloud->width, s.cloud->height);
+    const pcl::Normal nan_normal(kNan, kNan, kNan);
+    std::fill(s.normals->begin(), s.normals->end(), nan_normal);
+    if (!s.cluster_indices->empty()) {
+      s.normal_estimation.setIndices(s.cluster_indices);
+      s.normal_estimation.compute(s.sparse_normals);
+      for (std::size_t n = 0; n < s.cluster_indices->size(); ++n)
+        (*s.normals)[static_cast<std::size_t>((*s.cluster_indices)[n])] = s.sparse_normals[n];
+    }
+    out.times.normals_ms += MillisecondsSince(start);
+  }
+
   // 4. Refinement, then back to full resolution.
   start = Clock::now();
   if (o.refine) {
@@ -242,14 +312,31 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   } else {
     // Each full-resolution pixel takes the label of the nearest (in 3D) of the
     // up to four decimated samples around it, provided that sample is within
-    // the cluster threshold and the pixel itself is on the table.
+    // the cluster threshold and the pixel itself is on the table. Only the
+    // columns where a row of samples has labels are visited.
     const float link = o.cluster_distance_threshold_m * d;
     const float link2 = link * link;
-    s.full_ids.assign(frame.pixel_count(), 0);
+    std::uint32_t max_id = 0;
+    s.row_first.assign(gh, gw);
+    s.row_last.assign(gh, -1);
+    for (int j = 0; j < gh; ++j)
+      for (int i = 0; i < gw; ++i) {
+        const std::uint32_t id = s.grid_ids[static_cast<std::size_t>(j) * gw + i];
+        if (id == 0) continue;
+        max_id = std::max(max_id, id);
+        s.row_first[j] = std::min(s.row_first[j], i);
+        s.row_last[j] = i;
+      }
+    s.groups.resize(max_id + 1);
+    for (std::vector<int>& g : s.groups) g.clear();
     for (int v = 0; v < frame.height; ++v) {
       const int j0 = std::min(v / d, gh - 1), j1 = std::min(j0 + 1, gh - 1);
-      for (int u = 0; u < frame.width; ++u) {
-        const Eigen::Vector3f& p = frame.points[static_cast<std::size_t>(v) * frame.width + u];
+      const int first = std::min(s.row_first[j0], s.row_first[j1]), last = std::max(s.row_last[j0], s.row_last[j1]);
+      if (last < 0) continue;
+      const int u_end = std::min(frame.width - 1, last * d + d - 1);
+      for (int u = std::max(0, (first - 1) * d); u <= u_end; ++u) {
+        const int index = v * frame.width + u;
+        const Eigen::Vector3f& p = frame.points[static_cast<std::size_t>(index)];
         if (!std::isfinite(p.z())) continue;
         const int i0 = std::min(u / d, gw - 1), i1 = std::min(i0 + 1, gw - 1);
         const std::size_t candidates[4] = {static_cast<std::size_t>(j0) * gw + i0, static_cast<std::size_t>(j0) * gw + i1,
@@ -266,11 +353,10 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
         }
         if (id == 0) continue;
         const float h = Height(plane, p);
-        if (h >= o.min_height_above_table_m && h <= o.max_height_above_table_m)
-          s.full_ids[static_cast<std::size_t>(v) * frame.width + u] = id;
+        if (h >= o.min_height_above_table_m && h <= o.max_height_above_table_m) s.groups[id].push_back(index);
       }
     }
-    internal::SetClustersFromLabels(s.full_ids, out);
+    internal::SetClustersFromGroups(s.groups, frame.pixel_count(), out);
   }
   (o.refine ? out.times.refine_ms : out.times.clusters_ms) += MillisecondsSince(start);
   return out;

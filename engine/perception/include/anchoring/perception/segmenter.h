@@ -59,8 +59,13 @@ struct SegmenterOptions {
   float normal_smoothing = 20.0f;
 
   /// Plane: the least number of inliers a plane needs, at full resolution
-  /// (divided by decimation^2 on the decimated cloud).
+  /// (divided by (decimation * plane_subsample)^2 where it is searched).
   int min_plane_inliers = 10000;
+  /// Plane: the search runs on every k-th sample of every k-th row of the
+  /// normals' grid (2: on 160x120 at the default decimation). The table is
+  /// large, so it is found the same for a quarter of the cost; 1 searches the
+  /// normals' grid itself.
+  int plane_subsample = 2;
   /// Plane: neighbouring normals within this angle belong to the same plane.
   float plane_angular_threshold_deg = 2.0f;
   /// Plane: neighbours whose plane offsets differ by less than this (at 1 m;
@@ -171,6 +176,10 @@ class Segmenter {
  private:
   struct Scratch;
   Result<Segmentation> SegmentOrganized(const Frame& frame);
+  // Runs the plane search on the scratch's subsampled grid or on the normals'
+  // grid; the index of the plane with the most inliers in the scratch's plane
+  // lists, or their size when there is none.
+  std::size_t FindTable(bool subsampled, int min_inliers);
 
   SegmenterOptions options_;
   std::unique_ptr<Scratch> scratch_;

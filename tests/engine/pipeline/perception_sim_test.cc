@@ -119,8 +119,11 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
   EXPECT_LE(Median(errors), kMaxMedianCentroidErrorM);
 }
 
-// Runs the Perceiver over a whole scenario and follows the tracks seeded on
-// its two objects of interest in the first frame.
+// Runs the Perceiver over a whole scenario and follows, for each of its two
+// objects of interest, the track that first lies on it (within 3 cm of its
+// visible centroid), until the end. The error is the track's displacement
+// against the object's true displacement since then (a track follows a
+// surface point, not the 3D centroid).
 void TrackThrough(const std::string& name) {
   Result<sim::Scenario> scenario = sim::Scenario::Make(name, 5);
   ASSERT_TRUE(scenario.ok());
@@ -128,30 +131,27 @@ void TrackThrough(const std::string& name) {
   sim::Renderer renderer;
   const std::vector<int> ids = scenario->objects_of_interest();
   std::map<int, TrackId> track_of;
-  std::map<int, Eigen::Vector3f> offset;  // tracked point minus the true centroid, at seeding
+  std::map<int, Eigen::Vector3f> offset;  // tracked point minus the true centroid, when the track took the object
   std::vector<double> errors;
   int lost = 0;
   const int frames = scenario->FrameCount(30.0);
   for (int k = 0; k < frames; ++k) {
     const Frame f = sim::RenderScenarioFrame(*scenario, k, 30.0, renderer);
-    Result<PerceptSet> percepts = perceiver.Perceive(f);
-    ASSERT_TRUE(percepts.ok());
+    ASSERT_TRUE(perceiver.Perceive(f).ok());
     std::map<int, const ObjectTruth*> truth;
     for (const ObjectTruth& o : f.truth->objects) truth[o.object_id] = &o;
-    if (k == 0) {
-      for (int id : ids)
-        for (const Percept& p : percepts->percepts) {
-          const auto c = VisibleCentroid(f, id);
-          if (c && p.track && (p.position - *c).norm() < 0.03f) {
-            track_of[id] = *p.track;
-            offset[id] = p.position - truth[id]->position_camera;
-          }
-        }
-      ASSERT_EQ(track_of.size(), ids.size()) << name << ": objects of interest not seeded in frame 0";
-      continue;
-    }
     const std::vector<perception::TrackState> tracks = perceiver.tracks();
     for (int id : ids) {
+      if (!track_of.count(id)) {
+        const auto c = VisibleCentroid(f, id);
+        for (const perception::TrackState& s : tracks)
+          if (c && (s.position - *c).norm() < 0.03f) {
+            track_of[id] = s.id;
+            offset[id] = s.position - truth[id]->position_camera;
+            break;
+          }
+        continue;
+      }
       const auto it = std::find_if(tracks.begin(), tracks.end(),
                                    [&](const perception::TrackState& s) { return s.id == track_of[id]; });
       if (it == tracks.end()) {
@@ -161,6 +161,7 @@ void TrackThrough(const std::string& name) {
       errors.push_back((it->position - (truth[id]->position_camera + offset[id])).norm());
     }
   }
+  ASSERT_EQ(track_of.size(), ids.size()) << name << ": an object of interest was never tracked";
   std::cout << name << ": " << frames << " frames, median track error " << Median(errors) * 1000 << " mm, max "
             << *std::max_element(errors.begin(), errors.end()) * 1000 << " mm, frames lost " << lost << "\n";
   EXPECT_EQ(lost, 0) << name;

@@ -1,6 +1,8 @@
 #include "organized_cloud.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -53,6 +55,32 @@ Eigen::Vector4f FacingCamera(const Eigen::Vector4f& plane) {
   const float norm = plane.head<3>().norm();
   ANCHORING_THROW_UNLESS(norm > 0, plane.transpose());
   return (plane[3] < 0 ? -plane : plane) / norm;
+}
+
+int CountNear(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4f& plane, float distance) {
+  int n = 0;
+  for (const pcl::PointXYZ& p : cloud) n += std::abs(plane.head<3>().dot(p.getVector3fMap()) + plane[3]) < distance;
+  return n;  // NaN compares false
+}
+
+Eigen::Vector4f RefitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4f& plane, float distance) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  int n = 0;
+  for (const pcl::PointXYZ& p : cloud) {
+    if (!(std::abs(plane.head<3>().dot(p.getVector3fMap()) + plane[3]) < distance)) continue;
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>();
+    sum += q;
+    outer += q * q.transpose();
+    ++n;
+  }
+  if (n < 3) return plane;
+  const Eigen::Vector3d centroid = sum / n;
+  const Eigen::Matrix3d covariance = outer / n - centroid * centroid.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
+  Eigen::Vector3d normal = eigen.eigenvectors().col(0);  // smallest eigenvalue first
+  if (normal.dot(plane.head<3>().cast<double>()) < 0) normal = -normal;
+  return FacingCamera(Eigen::Vector4f(normal.x(), normal.y(), normal.z(), -normal.dot(centroid)));
 }
 
 void SetClustersFromLabels(const std::vector<std::uint32_t>& ids, Segmentation& segmentation) {

@@ -37,6 +37,14 @@ void ToPclCloud(const Frame& frame, pcl::PointCloud<pcl::PointXYZRGBA>& cloud);
 /// frames, issue 4, 2026-12-14).
 Eigen::Vector4f FacingCamera(const Eigen::Vector4f& plane);
 
+/// How many finite points of `cloud` lie within `distance` of the plane.
+int CountNear(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4f& plane, float distance);
+
+/// The least-squares plane (through the centroid, normal = the covariance's
+/// smallest eigenvector) of the points within `distance` of `plane`, signed to
+/// face the camera; `plane` itself when fewer than three points are near it.
+Eigen::Vector4f RefitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4f& plane, float distance);
+
 /// Fills segmentation.clusters and .labels from per-pixel cluster ids (0 =
 /// none, any other value = one cluster; ids need not be consecutive but are
 /// used as indices, so keep them below the pixel count): clusters

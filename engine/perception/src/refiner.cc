@@ -20,6 +20,8 @@ constexpr float kStepOverSlope = 3.0f;   // a step jumps this many times the slo
 // its highest at most this far above (else it rests on the object).
 constexpr float kBelowTopM = 0.02f;
 constexpr float kAboveTopM = 0.01f;
+// Two pieces whose tops are level within this may be the two sides of a rim.
+constexpr float kSameTopM = 0.015f;
 
 // Two neighbours are linked, for the refiner, when they are in the same
 // cluster. Not by distance: across a convex edge seen at a grazing angle (the
@@ -393,9 +395,13 @@ void MergeAttachedParts(const PartParams& params, const pcl::PointCloud<pcl::Poi
     const Stats& pb = stats[b];
     return pa.low > params.min_clearance_m && pa.low < pb.high - kBelowTopM && pa.high < pb.high + kAboveTopM;
   };
+  const float rim_gap2 = params.rim_gap_m * params.rim_gap_m;
   for (const auto& [pair, dist2] : gaps) {
     const auto [a, b] = pair;
-    if (part_of(a, b)) parent[Find(parent, a)] = Find(parent, b);
+    // The inside of a cup and its outside, cut apart where the sensor lost the
+    // rim: nearly touching, and level at the top.
+    const bool rim = dist2 < rim_gap2 && std::abs(stats[a].high - stats[b].high) < kSameTopM;
+    if (rim || part_of(a, b)) parent[Find(parent, a)] = Find(parent, b);
     else if (part_of(b, a)) parent[Find(parent, b)] = Find(parent, a);
   }
   for (std::uint32_t& id : ids)

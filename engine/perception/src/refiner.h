@@ -80,6 +80,7 @@ struct PartParams {
   Eigen::Vector4f table = Eigen::Vector4f::Zero();  // n·p + d = height above the table
   float gap_m = 0.03f;            // a part comes this close to its object
   float min_clearance_m = 0.03f;  // a part's lowest point is at least this high
+  float rim_gap_m = 0.01f;        // the two sides of a rim come this close
   int window = 2;                 // samples searched around each pixel for the other cluster
 };
 
@@ -93,8 +94,10 @@ struct PartParams {
 ///     min_clearance_m): every object rests on the table or on another one;
 ///   - A does not rest on B either: A's lowest point is at least kBelowTopM
 ///     below B's highest, and A rises at most kAboveTopM above it.
-/// A box on a box, a can lying on a box, a bottle held over a mug keep their
-/// own clusters. `euclidean` holds each grid pixel's Euclidean cluster,
+/// Or when they come closer than rim_gap_m and their tops are level within
+/// kSameTopM: the inside and the outside of a cup, which the sensor cuts apart
+/// where it loses the thin rim. A box on a box, a can lying on a box, a bottle
+/// held over a mug, a hand beside a cup keep their own clusters. `euclidean` holds each grid pixel's Euclidean cluster,
 /// `ids` the refined pieces (both 0 = none); `ids` is rewritten.
 void MergeAttachedParts(const PartParams& params, const pcl::PointCloud<pcl::PointXYZ>& cloud,
                         const std::vector<std::uint32_t>& euclidean, std::vector<std::uint32_t>& ids);

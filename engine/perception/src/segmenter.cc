@@ -195,7 +195,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   // The table is large: searching for it on every plane_subsample-th sample
   // of the normals' grid finds the same plane for a fraction of the cost.
   std::size_t best = FindTable(k > 1, std::max(3, o.min_plane_inliers / (d * k * d * k)));
-  int plane_step = k;
+  int plane_step = k;  // grid step of the plane search that found the table
   if (best == s.plane_inliers.size() && k > 1) {
     // A noisy table (the stereo mug scene) can fall apart into pieces on the
     // sparser grid: search the normals' grid itself before giving up.
@@ -214,9 +214,20 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
     out.labels.assign(frame.pixel_count(), 0);
     return out;
   }
-  const std::vector<float>& c = s.plane_coefficients[best].values;
-  const Eigen::Vector4f plane = internal::FacingCamera(Eigen::Vector4f(c[0], c[1], c[2], c[3]));
-  out.table = Plane{plane, static_cast<int>(s.plane_inliers[best].indices.size()) * d * d * plane_step * plane_step};
+  // The multi-plane segmentation returns connected regions; a noisy table
+  // can come out in several. Each candidate is scored by all the decimated
+  // points within the plane distance of it, the best one wins, and the table
+  // is refitted to those points (least squares, through their centroid).
+  int inliers = 0;
+  Eigen::Vector4f plane = Eigen::Vector4f::Zero();
+  for (const pcl::ModelCoefficients& candidate : s.plane_coefficients) {
+    const std::vector<float>& c = candidate.values;
+    const Eigen::Vector4f p = internal::FacingCamera(Eigen::Vector4f(c[0], c[1], c[2], c[3]));
+    const int support = internal::CountNear(*s.cloud, p, o.plane_distance_threshold_m);
+    if (support > inliers) inliers = support, plane = p;
+  }
+  plane = internal::RefitPlane(*s.cloud, plane, o.plane_distance_threshold_m);
+  out.table = Plane{plane, internal::CountNear(*s.cloud, plane, o.plane_distance_threshold_m) * d * d};
 
   // 3. Clusters: connected components of the points on the table.
   start = Clock::now();
@@ -298,6 +309,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
     parts.table = plane;
     parts.gap_m = o.part_gap_m;
     parts.min_clearance_m = o.part_min_clearance_m;
+    parts.rim_gap_m = o.cluster_distance_threshold_m;  // closer than full-resolution neighbours may be
     parts.window = std::max(1, kPartWindowPx / d);
     internal::MergeAttachedParts(parts, *s.cloud, s.euclidean_ids, s.grid_ids);
   }

@@ -190,7 +190,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   }
   out.times.normals_ms = MillisecondsSince(start);
 
-  // 2. The table: the plane with the most inliers.
+  // 2. The table: of the planes found, the one with the most points near it.
   start = Clock::now();
   // The table is large: searching for it on every plane_subsample-th sample
   // of the normals' grid finds the same plane for a fraction of the cost.
@@ -313,8 +313,8 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
     parts.window = std::max(1, kPartWindowPx / d);
     internal::MergeAttachedParts(parts, *s.cloud, s.euclidean_ids, s.grid_ids);
   }
-  // Pieces that found no neighbour to join, and (without refinement) the
-  // small Euclidean clusters kept for the part test, may be too small.
+  // Pieces that found no neighbour to join, and small Euclidean clusters that
+  // turned out to be no part of anything, are dropped now.
   s.counts.assign(grid_size + 1, 0);
   for (std::uint32_t id : s.grid_ids) ++s.counts[id];
   for (std::uint32_t& id : s.grid_ids)

@@ -144,8 +144,8 @@ struct Plane {
 };
 
 /// Milliseconds each stage took. normals_ms includes building the decimated
-/// cloud; refine_ms includes carrying labels back to full resolution (or
-/// clusters_ms does, when refinement is off). Segment() leaves describe_ms at
+/// cloud and the clusters' normals for refinement; refine_ms includes carrying
+/// labels back to full resolution (or clusters_ms does, when refinement is off). Segment() leaves describe_ms at
 /// 0; whoever calls Describe() records it there.
 struct StageTimes {
   double normals_ms = 0, plane_ms = 0, clusters_ms = 0, refine_ms = 0, describe_ms = 0;

@@ -1,6 +1,7 @@
 // The segmentation chain, with its default options, on the real organized
 // clouds in ../shared/data: one test per file, and the mOSD target over all
-// four mOSD scenes. Each test skips, saying so, when its file is absent.
+// four mOSD scenes, and the stock-PCL baseline's score on them. Each test
+// skips, saying so, when its file is absent.
 //
 // mOSD scoring (against each cloud's per-point `label` field: 0 invalid, 1-9
 // table, object id = label / 10 for labels >= 20):
@@ -21,6 +22,7 @@
 #include <map>
 #include <string>
 
+#include "anchoring/perception/baseline.h"
 #include "anchoring/perception/description.h"
 #include "anchoring/perception/segmenter.h"
 #include "anchoring/sensor/recorded_sources.h"
@@ -32,6 +34,7 @@ namespace {
 constexpr double kMatchIou = 0.5;                // an object is found when some cluster has IoU >= this
 constexpr double kMosdTargetFoundShare = 0.8;    // issue 4: >= 80% of all mOSD objects found
 constexpr int kMosdObjectCount = 10;             // 2 + 3 + 2 + 3
+constexpr int kBaselineMosdFound = 6;            // issue 4: the stock-PCL chain's 6 of 10
 constexpr float kMugHeightM = 0.11f;             // SOURCES.md: the mug is ~0.11 m tall
 constexpr float kMugHeightToleranceM = 0.02f;
 constexpr int kMinStandingObjectPoints = 5000;   // the milk scene's three objects show 10k+ points each
@@ -120,9 +123,10 @@ void Print(const std::string& scene, const Segmentation& s, const SceneScore& sc
               << o.over << ", under-segmentation " << o.under << "\n";
 }
 
-SceneScore SegmentAndScoreMosd(const std::filesystem::path& path, const std::string& name) {
+SceneScore SegmentAndScoreMosd(const std::filesystem::path& path, const std::string& name, bool baseline = false) {
   const Frame frame = ReadFrame(path);
-  Result<Segmentation> s = Segmenter(SegmenterOptions{}).Segment(frame);
+  Result<Segmentation> s = baseline ? BaselineSegmenter(BaselineOptions{BaselineNormals::kAverage3dGradient}).Segment(frame)
+                                    : Segmenter(SegmenterOptions{}).Segment(frame);
   EXPECT_TRUE(s.ok()) << s.status();
   if (!s.ok()) return {};
   EXPECT_TRUE(s->table.has_value()) << name;
@@ -181,6 +185,24 @@ TEST(RealCloudsTest, MosdTargetOverAllFourScenes) {
   EXPECT_EQ(objects, kMosdObjectCount);
   EXPECT_GE(found, kMosdTargetFoundShare * kMosdObjectCount);
   EXPECT_EQ(unmatched, 0);
+}
+
+// The baseline to beat (issue 4): stock PCL with its demo parameters and
+// average-3D-gradient normals, at full resolution, finds 6 of the 10 mOSD
+// objects (it merges the touching ones); printed for the record, and pinned
+// so that a change of PCL or of the baseline shows.
+TEST(RealCloudsTest, BaselineFindsSixOfTheTenMosdObjects) {
+  int objects = 0, found = 0;
+  for (const char* name : {"test3", "test21", "test28", "test38"}) {
+    const std::string relative = std::string("pcd/mOSD/") + name + ".pcd";
+    ANCHORING_SHARED_DATA_OR_SKIP(path, relative);
+    const SceneScore score = SegmentAndScoreMosd(path, std::string("baseline, mOSD ") + name, /*baseline=*/true);
+    objects += static_cast<int>(score.objects.size());
+    found += score.found();
+  }
+  std::cout << "baseline mOSD total: " << found << "/" << objects << " objects at IoU >= " << kMatchIou << "\n";
+  EXPECT_EQ(objects, kMosdObjectCount);
+  EXPECT_EQ(found, kBaselineMosdFound);
 }
 
 // The stereo mug scene: the mug, handle and all, is one object, and there is

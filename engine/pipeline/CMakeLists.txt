@@ -3,6 +3,6 @@
 # FrameSources.
 # Depends on: core, sensor, sim, perception, anchors, history.
 anchoring_add_library(pipeline
-  SRCS    src/engine.cc src/source_factory.cc src/classifier_training.cc
+  SRCS    src/engine.cc src/source_factory.cc src/classifier_training.cc src/evaluation.cc
   PUBLIC  anchoring::core anchoring::sensor anchoring::sim anchoring::perception anchoring::anchors
           anchoring::history)

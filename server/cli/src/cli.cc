@@ -18,6 +18,8 @@ const std::vector<Command>& Commands() {
       {"bench", "measure one part of anchord and print a JSON line: bench sim, perception, history", &BenchFlags, &RunBench, "what"},
       {"segment", "segment one organized .pcd cloud: the table, the objects, each stage's ms", &SegmentFlags, &RunSegment,
        "file"},
+      {"evaluate", "score anchoring against the simulator's ground truth: evaluate anchoring (IDF1, ID switches)",
+       &EvaluateFlags, &RunEvaluate, "what"},
   };
   return kCommands;
 }

@@ -37,6 +37,9 @@ int RunBench(const po::variables_map& flags);
 po::options_description SegmentFlags();
 int RunSegment(const po::variables_map& flags);
 
+po::options_description EvaluateFlags();
+int RunEvaluate(const po::variables_map& flags);
+
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);
 int RunHistoryBench(const po::variables_map& flags);

@@ -1,0 +1,240 @@
+// anchord evaluate WHAT: measure anchord against the simulator's ground truth.
+//
+//   anchoring  (issue 5) runs N simulated scenarios (pour, stir, put, grate,
+//              slice, cycling; seeds from --seed on, one more per round, as
+//              `serve` plays them) through perception and anchoring, each with
+//              a fresh Perceiver and Anchorer, and scores the anchors' identities
+//              (pipeline::EvaluateAnchoring: CLEAR-MOT, fragmentations, IDF1,
+//              false and hand anchors, category accuracy). Prints a Markdown
+//              table, one row per scenario and a totals row, or with --json
+//              one object: the totals (idf1, idp, idr, id_switches,
+//              fragmentations, false_anchors, hand_anchors,
+//              category_accuracy, mota, motp_m, ...) and a "scenarios" array
+//              with the same per scenario, plus its objects and anchors.
+//              Progress on stderr.
+// A thin edge over pipeline::EvaluateAnchoring.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "anchoring/core/ground_truth.h"
+#include "anchoring/pipeline/classifier_training.h"
+#include "anchoring/pipeline/evaluation.h"
+#include "commands.h"
+#include "config.h"
+
+namespace anchoring::cli {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+double Round(double x, double per_unit) { return std::round(x * per_unit) / per_unit; }
+
+// The counts and rates of one scenario or of the totals, under the names the
+// issue uses (idf1, id_switches, fragmentations, false_anchors, category_accuracy).
+Json ScoresJson(const pipeline::IdentityScores& s) {
+  return Json{{"idf1", Round(s.idf1(), 1e4)},
+              {"idp", Round(s.idp(), 1e4)},
+              {"idr", Round(s.idr(), 1e4)},
+              {"id_switches", s.id_switches},
+              {"fragmentations", s.fragmentations},
+              {"false_anchors", s.false_anchors},
+              {"hand_anchors", s.hand_anchors},
+              {"category_accuracy", Round(s.category_accuracy(), 1e4)},
+              {"mota", Round(s.mota(), 1e4)},
+              {"motp_m", Round(s.motp_m(), 1e5)},
+              {"frames", s.frames},
+              {"truth_objects", s.truth_objects},
+              {"anchors", s.anchors},
+              {"truth_observations", s.truth_observations},
+              {"anchor_observations", s.anchor_observations},
+              {"hand_observations", s.hand_observations},
+              {"matches", s.matches},
+              {"misses", s.misses},
+              {"false_positives", s.false_positives},
+              {"duplicate_positives", s.duplicate_positives},
+              {"false_positives_on_objects", s.false_positives_on_objects},
+              {"misses_with_anchor_on", s.misses_with_anchor_on},
+              {"idtp", s.idtp},
+              {"idfp", s.idfp},
+              {"idfn", s.idfn}};
+}
+
+Json ScenarioJson(const pipeline::ScenarioEvaluation& e) {
+  Json j{{"scenario", e.scenario}, {"seed", e.seed}};
+  j.update(ScoresJson(e.scores));
+  j["perception_failures"] = e.perception_failures;
+  j["seconds"] = Round(e.seconds, 100);
+  Json objects = Json::array();
+  for (const pipeline::ObjectIdentity& o : e.scores.objects) {
+    Json anchors = Json::array();
+    for (const AnchorId& a : o.anchors) anchors.push_back(a.value());
+    objects.push_back(Json{{"object_id", o.object_id},
+                           {"category", o.category},
+                           {"frames", o.frames},
+                           {"matched_frames", o.matched_frames},
+                           {"id_switches", o.id_switches},
+                           {"fragmentations", o.fragmentations},
+                           {"anchors", anchors},
+                           {"identity", o.identity.value()},
+                           {"identity_frames", o.identity_frames}});
+  }
+  Json anchors = Json::array();
+  for (const pipeline::AnchorIdentity& a : e.scores.anchor_identities) {
+    Json matched = Json::object();
+    for (const auto& [id, n] : a.matched_objects) matched[std::to_string(id)] = n;
+    Json surface = Json::object();  // what it lies on: object ids, "hand", "none"
+    for (const auto& [label, n] : a.surface_frames)
+      surface[label == 0 ? "none" : label == FrameTruth::kOccluderLabel ? "hand" : std::to_string(label)] = n;
+    anchors.push_back(Json{{"anchor_id", a.anchor_id.value()},
+                           {"category", a.category},
+                           {"frames", a.frames},
+                           {"matched_frames", a.matched_frames},
+                           {"hand_frames", a.hand_frames},
+                           {"matched_objects", matched},
+                           {"surface_frames", surface},
+                           {"false_anchor", a.false_anchor},
+                           {"hand_anchor", a.hand_anchor}});
+  }
+  j["objects"] = objects;
+  j["anchors_detail"] = anchors;
+  return j;
+}
+
+std::string Fixed(double x, int digits) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", digits, x);
+  return text;
+}
+
+std::string Row(const std::string& index, const std::string& scenario, const std::string& seed,
+                const pipeline::IdentityScores& s, double seconds) {
+  std::ostringstream row;
+  row << "| " << index << " | " << scenario << " | " << seed << " | " << s.frames << " | " << s.truth_objects << " | "
+      << s.anchors << " | " << Fixed(s.idf1(), 3) << " | " << Fixed(s.idp(), 3) << " | " << Fixed(s.idr(), 3) << " | "
+      << Fixed(s.mota(), 3) << " | " << s.misses << " | " << s.false_positives << " | " << s.id_switches << " | "
+      << s.fragmentations << " | " << s.false_anchors << " | " << s.hand_anchors << " | "
+      << Fixed(s.category_accuracy(), 3) << " | " << Fixed(seconds, 1) << " |\n";
+  return row.str();
+}
+
+std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_m) {
+  std::ostringstream out;
+  out << "| # | scenario | seed | frames | objects | anchors | IDF1 | IDP | IDR | MOTA | FN | FP | ID switches | "
+         "fragmentations | false anchors | hand anchors | category accuracy | s |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < e.scenarios.size(); ++i) {
+    const pipeline::ScenarioEvaluation& s = e.scenarios[i];
+    out << Row(std::to_string(i + 1), s.scenario, std::to_string(s.seed), s.scores, s.seconds);
+  }
+  out << Row("", "**total**", "", e.totals, e.seconds);
+  const double n = static_cast<double>(e.scenarios.size());
+  out << "\nID switches per scenario " << Fixed(e.totals.id_switches / n, 2) << "; match distance "
+      << match_distance_m << " m; IDF1 from summed IDTP " << e.totals.idtp << ", IDFP " << e.totals.idfp
+      << ", IDFN " << e.totals.idfn << ". False positives " << e.totals.false_positives << ": "
+      << e.totals.duplicate_positives << " within the match distance of an object another anchor took, "
+      << e.totals.false_positives_on_objects << " lying on an object; misses " << e.totals.misses << ": "
+      << e.totals.misses_with_anchor_on << " with an unmatched anchor on the object; hand observations ignored "
+      << e.totals.hand_observations << ".\n";
+  return out.str();
+}
+
+}  // namespace
+
+po::options_description EvaluateFlags() {
+  po::options_description d;
+  d.add_options()
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring")
+      ("scenarios", po::value<int>()->default_value(20), "scenarios to run, cycling pour, stir, put, grate, slice")
+      ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
+      ("json", "print one JSON object instead of the Markdown table")
+      ("classifier", po::value<std::string>()->default_value("builtin"),
+       "category classifier: builtin (cached in DATA_DIR/models, trained at first use) or none")
+      ("max-frames", po::value<int>()->default_value(0), "frames per scenario from its start; 0: whole scenarios")
+      ("match-distance", po::value<double>()->default_value(0.05, "0.05"), "metres within which an anchor matches an object")
+      ("min-visible-pixels", po::value<int>()->default_value(200),
+       "an object counts in a frame when this many of its pixels have depth")
+      ("include-hand", "count the hand and arm as one more object (default: anchors on it are counted apart)");
+  return d;
+}
+
+int RunEvaluate(const po::variables_map& vm) {
+  if (!vm.count("what")) return UsageError("evaluate", "say what to evaluate, e.g. 'anchord evaluate anchoring'");
+  const std::string what = vm["what"].as<std::string>();
+  if (what != "anchoring") return UsageError("evaluate", "unknown evaluation '" + what + "'; use anchoring");
+  pipeline::AnchoringEvaluationOptions options;
+  options.scenarios = vm["scenarios"].as<int>();
+  if (options.scenarios < 1 || options.scenarios > 10000)
+    return UsageError("evaluate", "--scenarios must be in [1, 10000], not " + std::to_string(options.scenarios));
+  Result<std::uint64_t> seed = ParseSeed(vm["seed"].as<std::string>());
+  if (!seed.ok()) return UsageError("evaluate", seed.status().message());
+  options.first_seed = *seed;
+  options.max_frames = vm["max-frames"].as<int>();
+  if (options.max_frames < 0)
+    return UsageError("evaluate", "--max-frames must be 0 or more, not " + std::to_string(options.max_frames));
+  options.match_distance_m = vm["match-distance"].as<double>();
+  if (!(options.match_distance_m > 0 && options.match_distance_m <= 1))
+    return UsageError("evaluate", "--match-distance must be in (0, 1] metres");
+  options.min_visible_pixels = vm["min-visible-pixels"].as<int>();
+  if (options.min_visible_pixels < 1)
+    return UsageError("evaluate", "--min-visible-pixels must be at least 1, not " +
+                                      std::to_string(options.min_visible_pixels));
+  options.include_hand = vm.count("include-hand") > 0;
+  const std::string classifier = vm["classifier"].as<std::string>();
+  if (classifier == "builtin") {
+    Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
+        std::filesystem::path(DefaultDataDir()) / "models" / "builtin_classifier-v1.json", options.perceiver.segmenter);
+    if (!builtin.ok()) {
+      std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
+      return kExitFailure;
+    }
+    options.classifier = *builtin;
+  } else if (classifier != "none") {
+    return UsageError("evaluate", "--classifier '" + classifier + "' is not builtin or none");
+  }
+  options.on_scenario_start = [&options](int i, int n, const sim::Scenario& s) {
+    int frames = s.FrameCount(options.fps);
+    if (options.max_frames > 0) frames = std::min(frames, options.max_frames);
+    std::cerr << "scenario " << i + 1 << "/" << n << ": " << s.name() << " seed " << s.seed() << ", " << frames
+              << " frames ..." << std::endl;
+  };
+  options.on_scenario_done = [](int i, int n, const pipeline::ScenarioEvaluation& e) {
+    std::cerr << "scenario " << i + 1 << "/" << n << ": IDF1 " << Fixed(e.scores.idf1(), 3) << ", "
+              << e.scores.id_switches << " ID switches, " << e.scores.anchors << " anchors, " << Fixed(e.seconds, 1)
+              << " s" << std::endl;
+  };
+
+  const Result<pipeline::AnchoringEvaluation> evaluation = pipeline::EvaluateAnchoring(options);
+  if (!evaluation.ok()) {
+    std::cerr << "anchord evaluate: " << evaluation.status().message() << "\n";
+    return kExitFailure;
+  }
+  if (vm.count("json")) {
+    Json out{{"evaluate", "anchoring"},
+             {"scenario_count", evaluation->scenarios.size()},
+             {"first_seed", options.first_seed},
+             {"classifier", classifier},
+             {"match_distance_m", options.match_distance_m},
+             {"min_visible_pixels", options.min_visible_pixels},
+             {"include_hand", options.include_hand},
+             {"max_frames", options.max_frames}};
+    out.update(ScoresJson(evaluation->totals));
+    out["id_switches_per_scenario"] =
+        Round(static_cast<double>(evaluation->totals.id_switches) / evaluation->scenarios.size(), 1e4);
+    out["seconds"] = Round(evaluation->seconds, 100);
+    Json scenarios = Json::array();
+    for (const pipeline::ScenarioEvaluation& e : evaluation->scenarios) scenarios.push_back(ScenarioJson(e));
+    out["scenarios"] = scenarios;
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << Table(*evaluation, options.match_distance_m);
+  }
+  return kExitOk;
+}
+
+}  // namespace anchoring::cli

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
 #include <utility>
 
 namespace anchoring::perception::internal {
@@ -22,6 +23,14 @@ constexpr float kBelowTopM = 0.02f;
 constexpr float kAboveTopM = 0.01f;
 // Two pieces whose tops are level within this may be the two sides of a rim.
 constexpr float kSameTopM = 0.015f;
+// Two pieces are within one outline when the circle around both is at most
+// this much larger than the larger of their own.
+constexpr float kOutlineToleranceM = 0.01f;
+// A piece's rim is its top this deep; a piece borders another along its rim
+// when this share of at least kMinRimContacts bordering samples is at it.
+constexpr float kRimBandM = 0.02f;
+constexpr float kRimShare = 0.8f;
+constexpr int kMinRimContacts = 3;
 
 // Two neighbours are linked, for the refiner, when they are in the same
 // cluster. Not by distance: across a convex edge seen at a grazing angle (the
@@ -352,38 +361,62 @@ void MergeAttachedParts(const PartParams& params, const pcl::PointCloud<pcl::Poi
   std::uint32_t max_id = 0;
   for (std::uint32_t id : ids) max_id = std::max(max_id, id);
   if (max_id < 2) return;
+  // The table frame's in-plane axes, for footprints: any two orthonormal
+  // directions in the plane will do.
+  const Eigen::Vector3f normal = params.table.head<3>();
+  const Eigen::Vector3f x_axis = normal.unitOrthogonal(), y_axis = normal.cross(x_axis);
   struct Stats {
     float low = std::numeric_limits<float>::max(), high = std::numeric_limits<float>::lowest();
-    int size = 0;
+    std::vector<cv::Point2f> footprint;
+    bool circle_done = false;
+    cv::Point2f center;
+    float radius = 0;
   };
   std::vector<Stats> stats(max_id + 1);
   for (std::size_t p = 0; p < n; ++p) {
     if (ids[p] == 0) continue;
-    const float height = params.table.head<3>().dot(cloud[p].getVector3fMap()) + params.table[3];
+    const Eigen::Vector3f point = cloud[p].getVector3fMap();
+    const float height = normal.dot(point) + params.table[3];
     Stats& st = stats[ids[p]];
     st.low = std::min(st.low, height);
     st.high = std::max(st.high, height);
-    ++st.size;
+    st.footprint.emplace_back(point.dot(x_axis), point.dot(y_axis));
   }
-  // The closest approach of every pair of pieces from different Euclidean clusters.
-  std::map<std::pair<std::uint32_t, std::uint32_t>, float> gaps;
+  // For every pair of pieces whose samples come within `window` of each other
+  // in the image: their closest approach in 3D (if under gap_m), whether they
+  // come from different Euclidean clusters, and for each of the two how many
+  // of its samples border the other, and how many of those are at its rim (its
+  // top kRimBandM).
+  struct Contact {
+    float dist2 = std::numeric_limits<float>::max();
+    bool apart = false;
+    int touching[2] = {0, 0}, at_rim[2] = {0, 0};  // [0]: the pair's first id, [1]: its second
+  };
+  std::map<std::pair<std::uint32_t, std::uint32_t>, Contact> contacts;
   const float gap2 = params.gap_m * params.gap_m;
   const int r = params.window;
+  std::vector<std::uint32_t> seen;
   for (int j = 0; j < h; ++j) {
     for (int i = 0; i < w; ++i) {
       const std::size_t p = static_cast<std::size_t>(j) * w + i;
-      if (ids[p] == 0) continue;
-      // Half the window (later rows, and later columns of this row): each
-      // pair of samples is visited once.
-      for (int y = j; y <= std::min(h - 1, j + r); ++y) {
+      const std::uint32_t a = ids[p];
+      if (a == 0) continue;
+      const bool p_at_rim = normal.dot(cloud[p].getVector3fMap()) + params.table[3] >= stats[a].high - kRimBandM;
+      seen.clear();
+      for (int y = std::max(0, j - r); y <= std::min(h - 1, j + r); ++y) {
         for (int x = std::max(0, i - r); x <= std::min(w - 1, i + r); ++x) {
-          if (y == j && x <= i) continue;
           const std::size_t q = static_cast<std::size_t>(y) * w + x;
-          if (ids[q] == 0 || ids[q] == ids[p] || euclidean[q] == euclidean[p]) continue;
-          const float dist2 = (cloud[p].getVector3fMap() - cloud[q].getVector3fMap()).squaredNorm();
-          if (dist2 >= gap2) continue;
-          auto [it, fresh] = gaps.emplace(std::minmax(ids[p], ids[q]), dist2);
-          if (!fresh) it->second = std::min(it->second, dist2);
+          const std::uint32_t b = ids[q];
+          if (b == 0 || b == a) continue;
+          Contact& c = contacts[std::minmax(a, b)];
+          c.apart = euclidean[p] != euclidean[q];
+          // Each pair of samples is met twice; the distance needs it once.
+          if (q > p) c.dist2 = std::min(c.dist2, (cloud[p].getVector3fMap() - cloud[q].getVector3fMap()).squaredNorm());
+          if (std::find(seen.begin(), seen.end(), b) != seen.end()) continue;
+          seen.push_back(b);
+          const int side = a < b ? 0 : 1;
+          ++c.touching[side];
+          c.at_rim[side] += p_at_rim;
         }
       }
     }
@@ -395,14 +428,47 @@ void MergeAttachedParts(const PartParams& params, const pcl::PointCloud<pcl::Poi
     const Stats& pb = stats[b];
     return pa.low > params.min_clearance_m && pa.low < pb.high - kBelowTopM && pa.high < pb.high + kAboveTopM;
   };
+  // The radius of the smallest circle around a piece's footprint.
+  auto radius = [&](std::uint32_t a) {
+    Stats& st = stats[a];
+    if (!st.circle_done) {
+      cv::minEnclosingCircle(st.footprint, st.center, st.radius);
+      st.circle_done = true;
+    }
+    return st.radius;
+  };
+  // Together, A and B fit in a circle hardly larger than the larger of theirs:
+  // one lies within the round outline of the other, as the inside of a cup
+  // within its wall (whichever of the two the camera sees more of); two boxes
+  // side by side need a larger circle than either.
+  std::vector<cv::Point2f> both;
+  auto one_outline = [&](std::uint32_t a, std::uint32_t b) {
+    both.assign(stats[a].footprint.begin(), stats[a].footprint.end());
+    both.insert(both.end(), stats[b].footprint.begin(), stats[b].footprint.end());
+    cv::Point2f center;
+    float r = 0;
+    cv::minEnclosingCircle(both, center, r);
+    return r <= std::max(radius(a), radius(b)) + kOutlineToleranceM;
+  };
   const float rim_gap2 = params.rim_gap_m * params.rim_gap_m;
-  for (const auto& [pair, dist2] : gaps) {
+  for (const auto& [pair, c] : contacts) {
     const auto [a, b] = pair;
-    // The inside of a cup and its outside, cut apart where the sensor lost the
-    // rim: nearly touching, and level at the top.
-    const bool rim = dist2 < rim_gap2 && std::abs(stats[a].high - stats[b].high) < kSameTopM;
-    if (rim || part_of(a, b)) parent[Find(parent, a)] = Find(parent, b);
-    else if (part_of(b, a)) parent[Find(parent, b)] = Find(parent, a);
+    const bool level = std::abs(stats[a].high - stats[b].high) < kSameTopM;
+    const bool walled = std::min(stats[a].high, stats[b].high) > params.min_clearance_m;
+    // One piece borders the other along its rim: what it touches of the other
+    // is at its top, as a cup's front wall meets the inside seen above it.
+    auto along_rim = [&](int side) {
+      return c.touching[side] >= kMinRimContacts && c.at_rim[side] >= kRimShare * c.touching[side];
+    };
+    // The inside of a cup or a bowl and its outside: level at the top, and
+    // either cut apart where the sensor lost the thin rim (nearly touching,
+    // from different Euclidean clusters), or met along one's rim and within
+    // one outline (the refinement split them at the rim's depth step).
+    const bool rim = level && walled &&
+                     ((c.apart && c.dist2 < rim_gap2) || ((along_rim(0) || along_rim(1)) && one_outline(a, b)));
+    const bool close = c.apart && c.dist2 < gap2;
+    if (rim || (close && part_of(a, b))) parent[Find(parent, a)] = Find(parent, b);
+    else if (close && part_of(b, a)) parent[Find(parent, b)] = Find(parent, a);
   }
   for (std::uint32_t& id : ids)
     if (id != 0) id = Find(parent, id);

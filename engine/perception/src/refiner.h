@@ -94,10 +94,16 @@ struct PartParams {
 ///     min_clearance_m): every object rests on the table or on another one;
 ///   - A does not rest on B either: A's lowest point is at least kBelowTopM
 ///     below B's highest, and A rises at most kAboveTopM above it.
-/// Or when they come closer than rim_gap_m and their tops are level within
-/// kSameTopM: the inside and the outside of a cup, which the sensor cuts apart
-/// where it loses the thin rim. A box on a box, a can lying on a box, a bottle
-/// held over a mug, a hand beside a cup keep their own clusters. `euclidean` holds each grid pixel's Euclidean cluster,
+/// Any two pieces that come within `window` samples in the image also join
+/// when their tops are level (within kSameTopM), higher than min_clearance_m
+/// (a wall, not a flat thing lying on another), and either they come from
+/// different Euclidean clusters and come closer than rim_gap_m, or one
+/// borders the other only along its top and the smallest circle around both
+/// footprints is hardly larger than the larger one's: the inside and the outside of a cup or
+/// a bowl, which the sensor cuts apart where it loses the thin rim and the
+/// refinement splits at the rim's depth step. A box on a box, a can lying on a box, a
+/// box beside a box, a bottle held over a mug, a hand beside a cup keep their
+/// own clusters. `euclidean` holds each grid pixel's Euclidean cluster,
 /// `ids` the refined pieces (both 0 = none); `ids` is rewritten.
 void MergeAttachedParts(const PartParams& params, const pcl::PointCloud<pcl::PointXYZ>& cloud,
                         const std::vector<std::uint32_t>& euclidean, std::vector<std::uint32_t>& ids);

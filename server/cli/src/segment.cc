@@ -145,6 +145,13 @@ void PrintText(const std::string& file, const perception::Segmentation& s, const
             << ", describe " << t.describe_ms << ", total " << total << "\n";
 }
 
+// A float default as --help shows it: 0.02, not 0.0199999996.
+po::typed_value<float>* FloatFlag(float value) {
+  std::ostringstream text;
+  text << value;
+  return po::value<float>()->default_value(value, text.str());
+}
+
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
@@ -165,19 +172,19 @@ po::options_description SegmentFlags() {
        "run the stock-PCL baseline instead: covariance (PCL's demo) or gradient (average 3D gradient)")
       ("decimation", po::value<int>()->default_value(d.decimation), "1 = full resolution, 2 = every 2nd pixel and row")
       ("no-refine", "skip the refinement that splits touching objects")
-      ("normal-smoothing", po::value<float>()->default_value(d.normal_smoothing), "normal smoothing window, pixels")
-      ("normal-max-depth-change", po::value<float>()->default_value(d.normal_max_depth_change),
-       "normals are not smoothed across depth changes larger than this times the depth")
+      ("normal-smoothing", FloatFlag(d.normal_smoothing), "normal smoothing window, pixels")
+      ("normal-max-depth-change", FloatFlag(d.normal_max_depth_change),
+       "PCL's max depth change factor: the normals' smoothing stops at jumps over 2 * factor * (depth + 1 m)")
       ("min-plane-inliers", po::value<int>()->default_value(d.min_plane_inliers), "least points of the table plane")
-      ("plane-angle", po::value<float>()->default_value(d.plane_angular_threshold_deg), "plane angular threshold, degrees")
-      ("plane-distance", po::value<float>()->default_value(d.plane_distance_threshold_m), "plane distance threshold, m")
-      ("cluster-distance", po::value<float>()->default_value(d.cluster_distance_threshold_m),
+      ("plane-angle", FloatFlag(d.plane_angular_threshold_deg), "plane angular threshold, degrees")
+      ("plane-distance", FloatFlag(d.plane_distance_threshold_m), "plane distance threshold, m")
+      ("cluster-distance", FloatFlag(d.cluster_distance_threshold_m),
        "neighbouring points closer than this are one cluster, m")
       ("min-cluster-points", po::value<int>()->default_value(d.min_cluster_points), "smaller clusters are dropped")
-      ("min-height", po::value<float>()->default_value(d.min_height_above_table_m), "lowest object point above the table, m")
-      ("max-height", po::value<float>()->default_value(d.max_height_above_table_m), "highest object point above the table, m")
-      ("crease-angle", po::value<float>()->default_value(d.crease_angle_deg), "refinement: concave crease angle, degrees")
-      ("depth-step", po::value<float>()->default_value(d.depth_step_factor), "refinement: depth step, times the depth")
+      ("min-height", FloatFlag(d.min_height_above_table_m), "lowest object point above the table, m")
+      ("max-height", FloatFlag(d.max_height_above_table_m), "highest object point above the table, m")
+      ("crease-angle", FloatFlag(d.crease_angle_deg), "refinement: concave crease angle, degrees")
+      ("depth-step", FloatFlag(d.depth_step_factor), "refinement: depth step, times the depth")
       ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
   return desc;
 }

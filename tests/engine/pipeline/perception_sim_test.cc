@@ -130,10 +130,8 @@ TEST(PerceptionSimTest, SegmentedCentroidsAreWithinACentimetre) {
   EXPECT_LE(ScoreSegmentation().median_centroid_error_m, kMaxMedianCentroidErrorM);
 }
 
-// KNOWN FAILING (issue 4, 2026-12-14): recall is 0.87. The refinement splits
-// hollow containers seen from above (mug, cup: inner wall from outer wall at
-// the rim's concave crease) and objects under about 500 pixels with depth are
-// dropped. README.md, Known gaps.
+// KNOWN FAILING (issue 4, 2026-12-14): recall is 0.935. Half the misses are a
+// wooden spoon lying flat, under the 1 cm height cut. README.md, Known gaps.
 TEST(PerceptionSimTest, DISABLED_SegmentationFindsVisibleSeparateObjects) {
   EXPECT_GE(ScoreSegmentation().recall, kMinRecall);
 }

@@ -234,6 +234,27 @@ bool TrackerPool::Drop(TrackId id) {
   return std::erase_if(filters_, [&](const Filter& f) { return f.state.id == id; }) > 0;
 }
 
+std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
+  std::vector<int> pixels;
+  const auto it = std::find_if(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; });
+  if (it == filters_.end() || !frame.organized()) return pixels;
+  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
+  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
+  const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
+  pixels.reserve(it->model.size());
+  for (const Eigen::Vector3f& offset : it->model) {
+    const Eigen::Vector3f p = it->state.position + offset;
+    if (!(p.z() > 0.05f)) continue;
+    const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+    const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+    if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
+    const int pixel = v * frame.width + u;
+    const Eigen::Vector3f& obs = frame.points[pixel];
+    if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2) pixels.push_back(pixel);
+  }
+  return pixels;
+}
+
 std::vector<TrackState> TrackerPool::tracks() const {
   std::vector<TrackState> out;
   out.reserve(filters_.size());

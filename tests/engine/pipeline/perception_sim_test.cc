@@ -191,10 +191,7 @@ void TrackThrough(const std::string& name) {
 // tracker needs an appearance model that tells the hand from the spoon.
 // README.md, Known gaps.
 TEST(PerceptionSimTest, DISABLED_TracksTheSpoonInTheBowl) { TrackThrough("stir"); }
-// KNOWN FAILING (issue 4, 2026-12-14): the lemon on the board is never a
-// cluster of its own (refinement keeps it with the board), so no track is
-// seeded on it. README.md, Known gaps.
-TEST(PerceptionSimTest, DISABLED_TracksTheKnifeInTheLemon) { TrackThrough("slice"); }
+TEST(PerceptionSimTest, TracksTheKnifeInTheLemon) { TrackThrough("slice"); }
 
 }  // namespace
 }  // namespace anchoring

@@ -12,11 +12,24 @@
 //          categories).
 // Not thread-safe: the pipeline calls Perceive() from its thread only.
 //
-// Per frame: segment -> describe -> update the trackers -> associate clusters
-// and tracks (a track belongs to the cluster its position projects into, or
-// the nearest within association_radius_m) -> seed a track for every cluster
-// with none -> classify (a track is re-classified every
-// reclassify_every_frames frames) -> percepts.
+// Per frame: segment -> update the trackers -> associate clusters and tracks
+// -> merge -> describe -> seed a track for every cluster with none ->
+// classify (a track is re-classified every reclassify_every_frames frames)
+// -> percepts.
+//
+// Association is by footprint: a track explains ("claims") a cluster when
+// enough of its model points, placed at its estimate, land on that cluster's
+// pixels and agree with their depth (TrackerPool::Footprint); a track with
+// no footprint in any cluster falls back to the cluster its position
+// projects into, or the nearest within association_radius_m. Then:
+//  - clusters that one track alone claims are joined (segmentation split
+//    one object: a bowl's inside from its rim, or an arm cut it in two);
+//  - a cluster that no track claims is a new object and seeds one;
+//  - a cluster claimed by one track describes that track's object, and
+//    re-learns its model every refresh_every_frames frames if its size is
+//    still close to the model's (not the object plus a grasping hand);
+//  - tracks in a cluster that several claim (objects in contact) keep their
+//    filter's position and their last box and categories.
 #ifndef ANCHORING_PERCEPTION_PERCEIVER_H_
 #define ANCHORING_PERCEPTION_PERCEIVER_H_
 
@@ -36,7 +49,11 @@ struct PerceiverOptions {
   TrackerOptions tracker;
   bool track = true;                    // false: percepts are the clusters, as segmented
   float association_radius_m = 0.05f;   // a track this close to a cluster's centroid is that cluster's
-  int refresh_every_frames = 15;        // re-learn a track's model from its own (unmerged) cluster
+  int refresh_every_frames = 15;        // re-learn a track's model from its own (unmerged) cluster ...
+  float refresh_size_ratio_min = 0.6f;  // ... when that cluster is between these times the size of the
+  float refresh_size_ratio_max = 1.6f;  // one the model was learned from (not an object grasped by the hand)
+  int min_claim_points = 5;             // a track explains a cluster when this many of its footprint's points,
+  float min_claim_fraction = 0.15f;     // and this fraction of them, fall in it
   int reclassify_every_frames = 5;
 };
 
@@ -62,6 +79,11 @@ class Perceiver {
 
  private:
   struct TrackMemory;
+
+  // For each track, the clusters it explains: those holding enough of its
+  // footprint (TrackerPool::Footprint), or else the one its position lies in.
+  std::vector<std::vector<std::size_t>> Claims(const Frame& frame, const Segmentation& seg,
+                                               const std::vector<TrackState>& tracks) const;
 
   PerceiverOptions options_;
   std::shared_ptr<const Classifier> classifier_;

@@ -39,6 +39,7 @@ struct TrackerOptions {
   float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
   float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
+  float footprint_distance_m = 0.025f; // a model point this close to its observation is in the footprint
   int lost_after_frames = 30;          // unsupported (not occluded) frames before a track is lost; 1 s at 30 Hz
   std::uint64_t seed = 1;
 };
@@ -78,6 +79,13 @@ class TrackerPool {
 
   /// Removes one track; false if there was none.
   bool Drop(TrackId id);
+
+  /// The pixels (v * width + u) where the track's model, at its current
+  /// estimate, agrees with `frame`: model points that project into the image
+  /// onto an observed point within footprint_distance_m of them (occluded
+  /// and missing ones are left out). Empty when no track has that id. What
+  /// the track explains of a segmented frame (the Perceiver's association).
+  std::vector<int> Footprint(TrackId id, const Frame& frame) const;
 
   /// The live tracks, in seeding order.
   std::vector<TrackState> tracks() const;

@@ -15,27 +15,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-// The cluster (index) that a 3D point projects into, or -1.
-int ClusterAt(const Frame& frame, const Segmentation& seg, const Eigen::Vector3f& p) {
-  if (!(p.z() > 0.05f)) return -1;
-  const int u = static_cast<int>(std::lround(frame.intrinsics.fx * p.x() / p.z() + frame.intrinsics.cx));
-  const int v = static_cast<int>(std::lround(frame.intrinsics.fy * p.y() / p.z() + frame.intrinsics.cy));
-  if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) return -1;
-  const std::uint16_t label = seg.labels[static_cast<std::size_t>(v) * frame.width + u];
-  return label == 0 ? -1 : label - 1;
-}
-
-// The centroid of a cluster's finite points.
-Eigen::Vector3f ClusterCentroid(const Frame& frame, const std::vector<int>& cluster) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int i : cluster)
-    if (std::isfinite(frame.points[i].z())) {
-      sum += frame.points[i].cast<double>();
-      ++n;
-    }
-  if (n == 0) return Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-  return (sum / n).cast<float>();
+// Sorts the clusters largest first (pixels ascending) and rewrites the labels.
+void Relabel(Segmentation& seg) {
+  for (std::vector<int>& c : seg.clusters) std::sort(c.begin(), c.end());
+  std::stable_sort(seg.clusters.begin(), seg.clusters.end(),
+                   [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
+  std::fill(seg.labels.begin(), seg.labels.end(), 0);
+  for (std::size_t k = 0; k < seg.clusters.size(); ++k)
+    for (int pixel : seg.clusters[k]) seg.labels[pixel] = static_cast<std::uint16_t>(k + 1);
 }
 
 // Joins the clusters that one track alone explains into one cluster: the
@@ -73,13 +60,126 @@ void MergeExclusiveClaims(Segmentation& seg, const std::vector<std::vector<std::
       std::vector<int>& into = merged[target[group[i]]];
       into.insert(into.end(), seg.clusters[i].begin(), seg.clusters[i].end());
     }
-  for (std::vector<int>& c : merged) std::sort(c.begin(), c.end());
-  std::stable_sort(merged.begin(), merged.end(),
-                   [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
-  std::fill(seg.labels.begin(), seg.labels.end(), 0);
-  for (std::size_t k = 0; k < merged.size(); ++k)
-    for (int pixel : merged[k]) seg.labels[pixel] = static_cast<std::uint16_t>(k + 1);
   seg.clusters = std::move(merged);
+  Relabel(seg);
+}
+
+// For each track, the clusters it explains: those that hold at least
+// min_points, and min_fraction, of its footprint's pixels.
+std::vector<std::vector<std::size_t>> Claims(const Segmentation& seg, const std::vector<std::vector<int>>& footprints,
+                                             int min_points, float min_fraction) {
+  std::vector<std::vector<std::size_t>> claims(footprints.size());
+  std::vector<int> hits(seg.clusters.size());
+  for (std::size_t t = 0; t < footprints.size(); ++t) {
+    std::fill(hits.begin(), hits.end(), 0);
+    for (int pixel : footprints[t])
+      if (const std::uint16_t label = seg.labels[pixel]; label != 0) ++hits[label - 1];
+    const float needed = std::max<float>(min_points, min_fraction * static_cast<float>(footprints[t].size()));
+    for (std::size_t c = 0; c < hits.size(); ++c)
+      if (hits[c] > 0 && static_cast<float>(hits[c]) >= needed) claims[t].push_back(c);
+  }
+  return claims;
+}
+
+// Splits off, from each claimed cluster, the connected parts that no track
+// explains: pixels farther than its radius (in the image) from every
+// footprint pixel of the tracks. A part of at least min_pixels is an object
+// that appeared in contact with a tracked one (put down against it, or
+// uncovered by it): it becomes a cluster of its own, which seeds a track.
+//
+// Returns, per cluster after the split, whether it is a part split off a
+// cluster that the hand and arm (`deformable`) claims: it bends and reaches
+// in from the image border, so such a part may be more of it (the caller
+// classifies it) or an object it holds.
+std::vector<bool> SplitUnexplained(Segmentation& seg, const std::vector<std::vector<int>>& footprints,
+                                   const std::vector<int>& radii, const std::vector<bool>& deformable,
+                                   const std::vector<std::vector<std::size_t>>& claims, int min_pixels) {
+  const int w = seg.width, h = seg.height;
+  std::vector<bool> claimed(seg.clusters.size(), false), by_deformable(seg.clusters.size(), false);
+  for (std::size_t t = 0; t < claims.size(); ++t)
+    for (std::size_t i : claims[t]) {
+      claimed[i] = true;
+      if (deformable[t]) by_deformable[i] = true;
+    }
+  std::vector<bool> off_deformable(seg.clusters.size(), false);
+  if (std::none_of(claimed.begin(), claimed.end(), [](bool b) { return b; })) return off_deformable;
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * h, 0);  // 1 explained, 2 unexplained part, 3 visited
+  for (std::size_t t = 0; t < footprints.size(); ++t) {
+    const int r = radii[t];
+    for (int pixel : footprints[t]) {
+      const int u0 = pixel % w, v0 = pixel / w;
+      for (int v = std::max(0, v0 - r); v <= std::min(h - 1, v0 + r); ++v)
+        for (int u = std::max(0, u0 - r); u <= std::min(w - 1, u0 + r); ++u)
+          if ((u - u0) * (u - u0) + (v - v0) * (v - v0) <= r * r) mask[static_cast<std::size_t>(v) * w + u] = 1;
+    }
+  }
+  bool any = false;
+  std::vector<int> stack, part;
+  const std::size_t n = seg.clusters.size();
+  for (std::size_t c = 0; c < n; ++c) {
+    if (!claimed[c]) continue;
+    int unexplained = 0;
+    for (int pixel : seg.clusters[c])
+      if (mask[pixel] == 0) {
+        mask[pixel] = 2;
+        ++unexplained;
+      }
+    if (unexplained < min_pixels) {
+      for (int pixel : seg.clusters[c])
+        if (mask[pixel] == 2) mask[pixel] = 0;
+      continue;
+    }
+    std::vector<int> split_off;
+    for (int seed : seg.clusters[c]) {
+      if (mask[seed] != 2) continue;
+      part.clear();
+      stack.assign(1, seed);
+      mask[seed] = 3;
+      while (!stack.empty()) {
+        const int p = stack.back();
+        stack.pop_back();
+        part.push_back(p);
+        const int u = p % w, v = p / w;
+        const int neighbours[4] = {u > 0 ? p - 1 : -1, u + 1 < w ? p + 1 : -1, v > 0 ? p - w : -1, v + 1 < h ? p + w : -1};
+        for (int q : neighbours)
+          if (q >= 0 && mask[q] == 2) {
+            mask[q] = 3;
+            stack.push_back(q);
+          }
+      }
+      if (static_cast<int>(part.size()) >= min_pixels) {
+        std::sort(part.begin(), part.end());
+        split_off.insert(split_off.end(), part.begin(), part.end());
+        seg.clusters.push_back(part);
+        off_deformable.push_back(by_deformable[c]);
+        any = true;
+      }
+    }
+    for (int pixel : seg.clusters[c]) mask[pixel] = 0;
+    if (!split_off.empty()) {
+      std::sort(split_off.begin(), split_off.end());
+      std::vector<int> rest;
+      std::set_difference(seg.clusters[c].begin(), seg.clusters[c].end(), split_off.begin(), split_off.end(),
+                          std::back_inserter(rest));
+      seg.clusters[c] = std::move(rest);
+    }
+  }
+  if (!any) return off_deformable;
+  // Drop emptied clusters, then sort largest first, carrying the flags along.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < seg.clusters.size(); ++i)
+    if (!seg.clusters[i].empty()) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return seg.clusters[a].size() > seg.clusters[b].size(); });
+  std::vector<std::vector<int>> clusters;
+  std::vector<bool> flags;
+  for (std::size_t i : order) {
+    clusters.push_back(std::move(seg.clusters[i]));
+    flags.push_back(off_deformable[i]);
+  }
+  seg.clusters = std::move(clusters);
+  Relabel(seg);
+  return flags;
 }
 
 }  // namespace
@@ -91,6 +191,7 @@ struct Perceiver::TrackMemory {
   std::uint64_t frames_since_classified = 0;
   std::uint64_t frames_since_refresh = 0;
   std::size_t model_pixels = 0;        // the size of the cluster its model was last learned from
+  int frames_unclaimed = 0;            // in a row: visible and supported, but in no cluster
 };
 
 Perceiver::Perceiver(PerceiverOptions options, std::shared_ptr<const Classifier> classifier)
@@ -145,12 +246,28 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   // Track, then find which clusters each track explains.
   const auto tt = Clock::now();
   pool_.Update(frame);
-  for (TrackId lost : pool_.DropLost()) memory_.erase(lost.value());
+  for (TrackId lost : pool_.DropLost()) Retire(lost);
+  ForgetDormant(frame.sequence);
   const std::vector<TrackState> tracks = pool_.tracks();
-  const std::vector<std::vector<std::size_t>> claims = Claims(frame, seg, tracks);
-  MergeExclusiveClaims(seg, claims);  // relabels seg; claims follow below
-  // Recompute the claims on the merged clusters (cheap: footprints are ~150 pixels).
-  const std::vector<std::vector<std::size_t>> claimed = Claims(frame, seg, tracks);
+  std::vector<std::vector<int>> footprints(tracks.size());
+  std::vector<int> radii(tracks.size());
+  std::vector<bool> deformable(tracks.size());
+  for (std::size_t t = 0; t < tracks.size(); ++t) {
+    footprints[t] = pool_.Footprint(tracks[t].id, frame);
+    const std::vector<CategoryScore>& categories = memory_[tracks[t].id.value()].categories;
+    deformable[t] = !categories.empty() && categories.front().category == options_.occluder_category;
+    // About the spacing of the model's points on the image: the model holds
+    // model_points of the model_pixels pixels it was learned from.
+    const double spacing = std::sqrt(static_cast<double>(memory_[tracks[t].id.value()].model_pixels) /
+                                     std::max(1, options_.tracker.model_points));
+    radii[t] = std::clamp(static_cast<int>(std::ceil(1.5 * spacing)), 4, 16);
+  }
+  auto claims = [&] { return Claims(seg, footprints, options_.min_claim_points, options_.min_claim_fraction); };
+  MergeExclusiveClaims(seg, claims());
+  std::vector<bool> off_hand =
+      SplitUnexplained(seg, footprints, radii, deformable, claims(), options_.min_unexplained_pixels);
+  off_hand.resize(seg.clusters.size(), false);
+  const std::vector<std::vector<std::size_t>> claimed = claims();
   times_.track_ms = Ms(tt, Clock::now());
   describe();
 
@@ -159,12 +276,79 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   for (std::size_t t = 0; t < tracks.size(); ++t)
     for (std::size_t c : claimed[t]) claimants[c].push_back(t);
 
-  // New objects: a cluster that no track explains seeds one.
+  // Each track's own cluster: one that it alone explains (after merging, at
+  // most one); and whether it shares one with other tracks.
+  std::vector<int> own(tracks.size(), -1);
+  std::vector<bool> shares(tracks.size(), false), redetected(tracks.size(), false);
+  for (std::size_t t = 0; t < tracks.size(); ++t)
+    for (std::size_t c : claimed[t]) {
+      if (claimants[c].size() == 1) own[t] = static_cast<int>(c);
+      else shares[t] = true;
+    }
+
+  // A cluster that no track explains: an object seen again by a track that
+  // lost it, or a new object.
   for (std::size_t i = 0; i < clusters; ++i) {
     if (!claimants[i].empty()) continue;
+    std::vector<CategoryScore> categories = classify(i);
+    const std::string top = categories.empty() ? std::string() : categories.front().category;
+    // More of the hand and arm than its model covers: not a new object.
+    if (off_hand[i] && top == options_.occluder_category) continue;
+    // Seen again: the nearest track of the same category that has no cluster
+    // of its own (its model no longer fits: the hand turned the object, or
+    // its filter slid onto the hand) re-learns its model here and keeps its id.
+    int again = -1;
+    float nearest = options_.redetect_radius_m;
+    for (std::size_t t = 0; t < tracks.size() && !top.empty() && top != options_.occluder_category; ++t) {
+      const TrackMemory& m = memory_[tracks[t].id.value()];
+      if (own[t] >= 0 || redetected[t] || m.categories.empty() || m.categories.front().category != top) continue;
+      const float d = (tracks[t].position - described[i].position).norm();
+      if (d < nearest) {
+        nearest = d;
+        again = static_cast<int>(t);
+      }
+    }
+    if (again < 0 && !top.empty() && top != options_.occluder_category) {
+      // Or a track lost a short while ago: it comes back under its id.
+      std::uint32_t back = 0;
+      float nearest_dormant = options_.redetect_radius_m;
+      for (const auto& [value, d] : dormant_) {
+        const float dist = (d.position - described[i].position).norm();
+        if (d.category == top && dist < nearest_dormant) {
+          nearest_dormant = dist;
+          back = value;
+        }
+      }
+      if (back != 0) {
+        const TrackId id(back);
+        pool_.Revive(id, frame, seg.clusters[i]);
+        dormant_.erase(back);
+        TrackMemory& m = memory_[back];
+        m = TrackMemory{};
+        m.categories = std::move(categories);
+        m.last = described[i];
+        m.model_pixels = seg.clusters[i].size();
+        Percept p = described[i];
+        p.categories = m.categories;
+        p.track = id;
+        emit(std::move(p));
+        continue;
+      }
+    }
+    if (again >= 0) {
+      pool_.Refresh(tracks[again].id, frame, seg.clusters[i]);
+      TrackMemory& m = memory_[tracks[again].id.value()];
+      m.categories = std::move(categories);
+      m.model_pixels = seg.clusters[i].size();
+      m.frames_since_refresh = m.frames_since_classified = 0;
+      own[again] = static_cast<int>(i);
+      shares[again] = false;
+      redetected[again] = true;
+      continue;
+    }
     const TrackId id = pool_.Seed(frame, seg.clusters[i]);
     TrackMemory& m = memory_[id.value()];
-    m.categories = classify(i);
+    m.categories = std::move(categories);
     m.last = described[i];
     m.model_pixels = seg.clusters[i].size();
     Percept p = described[i];
@@ -175,29 +359,30 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   for (std::size_t t = 0; t < tracks.size(); ++t) {
     const TrackState& s = tracks[t];
     TrackMemory& m = memory_[s.id.value()];
-    // Its own cluster: one that it alone explains (after merging, at most one).
-    int own = -1;
-    bool shares = false;
-    for (std::size_t c : claimed[t]) {
-      if (claimants[c].size() == 1) own = static_cast<int>(c);
-      else shares = true;
+    if (redetected[t]) {
+      m.last = described[own[t]];
+      Percept p = described[own[t]];
+      p.categories = m.categories;
+      p.track = s.id;
+      emit(std::move(p));
+      continue;
     }
-    if (own >= 0) {
+    if (own[t] >= 0) {
       // The cluster describes the object; its position stays the filter's.
-      const std::size_t n = seg.clusters[own].size();
-      const bool whole = !shares && n >= options_.refresh_size_ratio_min * m.model_pixels &&
+      const std::size_t n = seg.clusters[own[t]].size();
+      const bool whole = !shares[t] && n >= options_.refresh_size_ratio_min * m.model_pixels &&
                          n <= options_.refresh_size_ratio_max * m.model_pixels;
       if (++m.frames_since_classified >= static_cast<std::uint64_t>(options_.reclassify_every_frames) && whole) {
-        m.categories = classify(own);
+        m.categories = classify(own[t]);
         m.frames_since_classified = 0;
       }
       if (++m.frames_since_refresh >= static_cast<std::uint64_t>(options_.refresh_every_frames) && whole) {
-        pool_.Refresh(s.id, frame, seg.clusters[own]);
+        pool_.Refresh(s.id, frame, seg.clusters[own[t]]);
         m.model_pixels = n;
         m.frames_since_refresh = 0;
       }
-      m.last = described[own];
-      Percept p = described[own];
+      m.last = described[own[t]];
+      Percept p = described[own[t]];
       p.position = s.position;
       p.categories = m.categories;
       p.track = s.id;
@@ -209,7 +394,16 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     // with its last box moved along.
     const bool alone_unseen = claimed[t].empty() && s.visible >= options_.tracker.min_visible_fraction &&
                               s.support >= options_.tracker.min_support;
-    if (!shares && !alone_unseen) continue;
+    // A visible track that explains no cluster for a while has slid off its
+    // object onto what the segmentation calls background (a thin knife's
+    // model fits the bare table once the knife is lifted): drop it.
+    m.frames_unclaimed = alone_unseen ? m.frames_unclaimed + 1 : 0;
+    if (m.frames_unclaimed > options_.max_unclaimed_frames) {
+      pool_.Drop(s.id);
+      Retire(s.id);
+      continue;
+    }
+    if (!shares[t] && !alone_unseen) continue;
     Percept p = m.last;
     const Eigen::Vector3f shift = s.position - p.position;
     p.position = s.position;
@@ -223,37 +417,20 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   return out;
 }
 
-std::vector<std::vector<std::size_t>> Perceiver::Claims(const Frame& frame, const Segmentation& seg,
-                                                        const std::vector<TrackState>& tracks) const {
-  std::vector<std::vector<std::size_t>> claims(tracks.size());
-  std::vector<int> hits(seg.clusters.size());
-  for (std::size_t t = 0; t < tracks.size(); ++t) {
-    std::fill(hits.begin(), hits.end(), 0);
-    const std::vector<int> footprint = pool_.Footprint(tracks[t].id, frame);
-    for (int pixel : footprint)
-      if (const std::uint16_t label = seg.labels[pixel]; label != 0) ++hits[label - 1];
-    const float needed = std::max<float>(options_.min_claim_points,
-                                         options_.min_claim_fraction * static_cast<float>(footprint.size()));
-    for (std::size_t c = 0; c < hits.size(); ++c)
-      if (hits[c] > 0 && static_cast<float>(hits[c]) >= needed) claims[t].push_back(c);
-    if (!claims[t].empty()) continue;
-    // No footprint in any cluster (e.g. the model no longer fits the object's
-    // look): fall back to the cluster the track's position projects into, or
-    // the nearest centroid within association_radius_m.
-    int c = ClusterAt(frame, seg, tracks[t].position);
-    if (c < 0 && !seg.clusters.empty()) {
-      float best = options_.association_radius_m;
-      for (std::size_t i = 0; i < seg.clusters.size(); ++i) {
-        const float d = (ClusterCentroid(frame, seg.clusters[i]) - tracks[t].position).norm();
-        if (d < best) {
-          best = d;
-          c = static_cast<int>(i);
-        }
-      }
-    }
-    if (c >= 0) claims[t].push_back(static_cast<std::size_t>(c));
-  }
-  return claims;
+void Perceiver::Retire(TrackId id) {
+  const auto it = memory_.find(id.value());
+  if (it == memory_.end()) return;
+  const TrackMemory& m = it->second;
+  if (!m.categories.empty() && m.categories.front().category != options_.occluder_category)
+    dormant_[id.value()] = Dormant{m.last.position, m.categories.front().category, sequence_};
+  memory_.erase(it);
+}
+
+void Perceiver::ForgetDormant(std::uint64_t sequence) {
+  sequence_ = sequence;
+  std::erase_if(dormant_, [&](const auto& entry) {
+    return sequence - entry.second.since_sequence > static_cast<std::uint64_t>(options_.dormant_frames);
+  });
 }
 
 }  // namespace anchoring::perception

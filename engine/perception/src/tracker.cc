@@ -62,7 +62,11 @@ Score ScoreAt(const TrackerPool::Filter& f, const Eigen::Vector3f& centroid, con
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float inv_d2 = 1.0f / (o.distance_sigma_m * o.distance_sigma_m);
   const float inv_c2 = 1.0f / (o.color_sigma * o.color_sigma);
+  // An inlier agrees in depth and colour within 2 sigma: a model sitting on
+  // the bare table (a thin object's, once the object is lifted) agrees in
+  // depth alone, and must not keep its track alive.
   const float inlier_d2 = 4.0f * o.distance_sigma_m * o.distance_sigma_m;
+  const float inlier_c2 = 4.0f * o.color_sigma * o.color_sigma;
   for (std::size_t i = 0; i < f.model.size(); ++i) {
     const Eigen::Vector3f p = centroid + f.model[i];
     if (!(p.z() > 0.05f)) {
@@ -90,7 +94,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Eigen::Vector3f& centroid, con
     const float d2 = (obs - p).squaredNorm();
     const float c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
     s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
-    if (d2 < inlier_d2) ++s.inliers;
+    if (d2 < inlier_d2 && c2 < inlier_c2) ++s.inliers;
   }
   return s;
 }
@@ -136,10 +140,19 @@ TrackerPool& TrackerPool::operator=(TrackerPool&&) noexcept = default;
 std::size_t TrackerPool::size() const { return filters_.size(); }
 
 TrackId TrackerPool::Seed(const Frame& frame, const std::vector<int>& cluster_pixels) {
+  const TrackId id(next_id_++);
+  Revive(id, frame, cluster_pixels);
+  return id;
+}
+
+void TrackerPool::Revive(TrackId id, const Frame& frame, const std::vector<int>& cluster_pixels) {
+  ANCHORING_THROW_UNLESS(
+      std::none_of(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; }),
+      "track is live", id.value());
   Filter f;
   Eigen::Vector3f centroid;
   LearnModel(f, frame, cluster_pixels, options_.model_points, rng_state_, &centroid);
-  f.state.id = TrackId(next_id_++);
+  f.state.id = id;
   f.state.position = centroid;
   f.state.support = 1.0f;
   f.state.visible = 1.0f;
@@ -148,7 +161,6 @@ TrackId TrackerPool::Seed(const Frame& frame, const std::vector<int>& cluster_pi
   for (Eigen::Vector3f& p : f.particles)
     p = centroid + options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
   filters_.push_back(std::move(f));
-  return filters_.back().state.id;
 }
 
 bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>& cluster_pixels) {
@@ -181,6 +193,7 @@ void TrackerPool::Update(const Frame& frame) {
       for (Eigen::Vector3f& p : f.particles) p += f.state.velocity;
       f.state.velocity *= options_.velocity_damping;
       f.state.visible = visible_fraction;
+      ++f.state.occluded_frames;
       continue;
     }
     // Predict: constant velocity plus a random walk.
@@ -216,6 +229,7 @@ void TrackerPool::Update(const Frame& frame) {
     f.state.visible = static_cast<float>(at_estimate.visible) / std::max(1, model_size);
     f.state.support = static_cast<float>(at_estimate.inliers) / std::max(1, at_estimate.visible);
     f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
+    f.state.occluded_frames = 0;
     f.state.velocity = options_.velocity_damping * (f.state.position - previous);
   }
 }
@@ -223,7 +237,9 @@ void TrackerPool::Update(const Frame& frame) {
 std::vector<TrackId> TrackerPool::DropLost() {
   std::vector<TrackId> lost;
   std::erase_if(filters_, [&](const Filter& f) {
-    if (f.state.unsupported_frames < options_.lost_after_frames) return false;
+    if (f.state.unsupported_frames < options_.lost_after_frames &&
+        f.state.occluded_frames < options_.lost_after_occluded_frames)
+      return false;
     lost.push_back(f.state.id);
     return true;
   });
@@ -241,6 +257,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
+  const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
   pixels.reserve(it->model.size());
   for (const Eigen::Vector3f& offset : it->model) {
     const Eigen::Vector3f p = it->state.position + offset;
@@ -250,7 +267,9 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
     const int pixel = v * frame.width + u;
     const Eigen::Vector3f& obs = frame.points[pixel];
-    if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2) pixels.push_back(pixel);
+    if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
+        (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2)
+      pixels.push_back(pixel);
   }
   return pixels;
 }

@@ -13,7 +13,9 @@
 
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/perception/description.h"
+#include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/perception/perceiver.h"
+#include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/sim/scenario.h"
 #include "anchoring/sim/sim_source.h"
 
@@ -141,10 +143,27 @@ TEST(PerceptionSimTest, DISABLED_SegmentationFindsVisibleSeparateObjects) {
 // visible centroid), until the end. The error is the track's displacement
 // against the object's true displacement since then (a track follows a
 // surface point, not the 3D centroid).
+// The Perceiver runs as in the daemon, with the built-in classifier (trained
+// here on a small simulated set): a track that loses its object is found
+// again by category.
+std::shared_ptr<const perception::Classifier> SmallBuiltinClassifier() {
+  pipeline::ClassifierDataOptions options;
+  options.scenarios = 15;
+  Result<pipeline::ClassifierData> data = pipeline::SimulatedClassifierData(options);
+  EXPECT_TRUE(data.ok()) << data.status();
+  if (!data.ok()) return nullptr;
+  Result<perception::BuiltinModel> model = perception::TrainBuiltinModel(data->samples, data->categories, {}, nullptr);
+  EXPECT_TRUE(model.ok()) << model.status();
+  if (!model.ok()) return nullptr;
+  return std::make_shared<perception::BuiltinClassifier>(std::move(model).value());
+}
+
 void TrackThrough(const std::string& name) {
   Result<sim::Scenario> scenario = sim::Scenario::Make(name, 5);
   ASSERT_TRUE(scenario.ok());
-  perception::Perceiver perceiver(perception::PerceiverOptions{}, nullptr);
+  std::shared_ptr<const perception::Classifier> classifier = SmallBuiltinClassifier();
+  ASSERT_NE(classifier, nullptr);
+  perception::Perceiver perceiver(perception::PerceiverOptions{}, classifier);
   sim::Renderer renderer;
   const std::vector<int> ids = scenario->objects_of_interest();
   std::map<int, TrackId> track_of;

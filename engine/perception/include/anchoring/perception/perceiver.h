@@ -19,12 +19,21 @@
 //
 // Association is by footprint: a track explains ("claims") a cluster when
 // enough of its model points, placed at its estimate, land on that cluster's
-// pixels and agree with their depth (TrackerPool::Footprint); a track with
-// no footprint in any cluster falls back to the cluster its position
-// projects into, or the nearest within association_radius_m. Then:
+// pixels and agree with their depth (TrackerPool::Footprint). Then:
 //  - clusters that one track alone claims are joined (segmentation split
 //    one object: a bowl's inside from its rim, or an arm cut it in two);
-//  - a cluster that no track claims is a new object and seeds one;
+//  - a connected part of a claimed cluster that no track's footprint covers
+//    (min_unexplained_pixels or more) is split off: a new object put down
+//    against a tracked one, uncovered by it, or held by the hand (a part
+//    split off the hand's cluster that is classified as the hand is more of
+//    the arm, and is left alone);
+//  - a cluster that no track claims is an object seen again by the nearest
+//    track (within redetect_radius_m) of the same category that has no
+//    cluster of its own (its model no longer fits: the hand turned the
+//    object, or the filter slid onto the hand), which re-learns its model
+//    there and keeps its id; or by a track of that category lost (dropped)
+//    within dormant_frames near there, which comes back under its id; or
+//    else a new object, which seeds a track;
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
 //    still close to the model's (not the object plus a grasping hand);
@@ -35,6 +44,7 @@
 
 #include <map>
 #include <memory>
+#include <string>
 
 #include "anchoring/core/frame.h"
 #include "anchoring/core/percept.h"
@@ -48,13 +58,18 @@ struct PerceiverOptions {
   SegmenterOptions segmenter;
   TrackerOptions tracker;
   bool track = true;                    // false: percepts are the clusters, as segmented
-  float association_radius_m = 0.05f;   // a track this close to a cluster's centroid is that cluster's
   int refresh_every_frames = 15;        // re-learn a track's model from its own (unmerged) cluster ...
   float refresh_size_ratio_min = 0.6f;  // ... when that cluster is between these times the size of the
   float refresh_size_ratio_max = 1.6f;  // one the model was learned from (not an object grasped by the hand)
   int min_claim_points = 5;             // a track explains a cluster when this many of its footprint's points,
   float min_claim_fraction = 0.15f;     // and this fraction of them, fall in it
+  int min_unexplained_pixels = 600;     // a connected part of a tracked cluster that no track explains is a new object ...
+  std::string occluder_category = "hand";  // ... unless, split off a cluster that a track of this category
+                                           // claims, it is classified as this category too (more of the arm)
   int reclassify_every_frames = 5;
+  float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near
+  int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
+  int max_unclaimed_frames = 10;        // a visible track in no cluster for longer is dropped (it left its object)
 };
 
 /// Milliseconds of the last frame's stages.
@@ -79,17 +94,22 @@ class Perceiver {
 
  private:
   struct TrackMemory;
-
-  // For each track, the clusters it explains: those holding enough of its
-  // footprint (TrackerPool::Footprint), or else the one its position lies in.
-  std::vector<std::vector<std::size_t>> Claims(const Frame& frame, const Segmentation& seg,
-                                               const std::vector<TrackState>& tracks) const;
+  // A lost track that may be found again: where and what it was.
+  struct Dormant {
+    Eigen::Vector3f position;
+    std::string category;
+    std::uint64_t since_sequence = 0;
+  };
+  void Retire(TrackId id);                   // memory -> dormant_
+  void ForgetDormant(std::uint64_t sequence);  // drops the dormant tracks older than dormant_frames
 
   PerceiverOptions options_;
   std::shared_ptr<const Classifier> classifier_;
   Segmenter segmenter_;
   TrackerPool pool_;
   std::map<std::uint32_t, TrackMemory> memory_;  // by TrackId value
+  std::map<std::uint32_t, Dormant> dormant_;     // by TrackId value
+  std::uint64_t sequence_ = 0;                   // of the frame being perceived
   PerceptionTimes times_;
 };
 

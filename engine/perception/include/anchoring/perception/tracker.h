@@ -41,6 +41,7 @@ struct TrackerOptions {
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
   float footprint_distance_m = 0.025f; // a model point this close to its observation is in the footprint
   int lost_after_frames = 30;          // unsupported (not occluded) frames before a track is lost; 1 s at 30 Hz
+  int lost_after_occluded_frames = 45; // occluded frames in a row before a track is lost; 1.5 s at 30 Hz
   std::uint64_t seed = 1;
 };
 
@@ -48,9 +49,10 @@ struct TrackState {
   TrackId id;
   Eigen::Vector3f position = Eigen::Vector3f::Zero();  // camera frame, metres: the tracked centroid
   Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame
-  float support = 0.0f;   // fraction of visible model points that matched the frame, at the estimate
+  float support = 0.0f;   // fraction of visible model points that matched the frame (depth and colour), at the estimate
   float visible = 0.0f;   // fraction of model points neither occluded nor out of view
   int unsupported_frames = 0;
+  int occluded_frames = 0;  // in a row: frames it only predicted (less than min_visible_fraction visible)
   std::uint64_t age_frames = 0;
 };
 
@@ -66,6 +68,10 @@ class TrackerPool {
   /// programmer error.
   TrackId Seed(const Frame& frame, const std::vector<int>& cluster_pixels);
 
+  /// Seeds a track under an id it had before (a track that lost its object
+  /// and found it again). The id must not be live; ProgrammerError if it is.
+  void Revive(TrackId id, const Frame& frame, const std::vector<int>& cluster_pixels);
+
   /// Re-learns a track's reference model from a cluster that is known to be
   /// that object alone (e.g. after it turned), keeping its id and motion.
   /// Returns false when no track has that id.
@@ -74,7 +80,10 @@ class TrackerPool {
   /// Predicts, weighs and resamples every track on a new organized frame.
   void Update(const Frame& frame);
 
-  /// Removes the tracks unsupported for lost_after_frames frames; returns their ids.
+  /// Removes the tracks unsupported for lost_after_frames frames, or occluded
+  /// for lost_after_occluded_frames frames in a row; returns their ids. (An
+  /// occluded track has no evidence: after a while the object may as well
+  /// have been carried away behind the occluder.)
   std::vector<TrackId> DropLost();
 
   /// Removes one track; false if there was none.
@@ -82,7 +91,8 @@ class TrackerPool {
 
   /// The pixels (v * width + u) where the track's model, at its current
   /// estimate, agrees with `frame`: model points that project into the image
-  /// onto an observed point within footprint_distance_m of them (occluded
+  /// onto an observed point within footprint_distance_m of them and within
+  /// 2 color_sigma of their colour (occluded
   /// and missing ones are left out). Empty when no track has that id. What
   /// the track explains of a segmented frame (the Perceiver's association).
   std::vector<int> Footprint(TrackId id, const Frame& frame) const;

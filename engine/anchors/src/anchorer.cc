@@ -98,11 +98,18 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
     std::size_t percept, anchor;
   };
   std::vector<Candidate> candidates;
+  // An anchor whose tracker is still live is held by it (its object is
+  // occluded, or in contact with another): no other percept re-acquires it.
+  std::vector<bool> held(anchors_.size(), false);
+  for (std::size_t ai = 0; ai < anchors_.size(); ++ai)
+    held[ai] = anchors_[ai].track && std::find(percepts.live_tracks.begin(), percepts.live_tracks.end(),
+                                               *anchors_[ai].track) != percepts.live_tracks.end();
   for (std::size_t pi = 0; pi < unmatched.size(); ++pi) {
     const Percept& p = *unmatched[pi];
     for (std::size_t ai = 0; ai < anchors_.size(); ++ai) {
       if (updated[ai]) continue;
       const Anchor& a = anchors_[ai];
+      if (held[ai] && (!p.track || *p.track != *a.track)) continue;
       const double d_obj = CategoryMatch(p.top_category(), p.top_probability(), a.category, a.confidence);
       const double d_pos = PositionMatch(p.position, a.last_position());
       if (d_obj > options_.th_obj || d_pos > options_.th_pos) candidates.push_back({d_obj + d_pos, pi, ai});

@@ -412,6 +412,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     p.track = s.id;
     emit(std::move(p));
   }
+  for (const TrackState& s : pool_.tracks()) out.live_tracks.push_back(s.id);
   times_.classify_ms = classify_ms;
   times_.total_ms = Ms(t0, Clock::now());
   return out;

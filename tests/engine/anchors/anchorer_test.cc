@@ -123,6 +123,23 @@ TEST(AnchorerTest, TrackAppendsUnderTheBoundAnchor) {
   EXPECT_TRUE(a.last_position().isApprox(far));
 }
 
+// While its tracker lives (the spoon is occluded, or in contact with the
+// bowl), an anchor is held: a percept of another tracker close to it (the
+// hand reaching in) acquires its own anchor instead of re-acquiring it. Once
+// that tracker is gone, the paper's rule applies again.
+TEST(AnchorerTest, ALiveTrackerHoldsItsAnchor) {
+  Anchorer anchorer(AnchorerOptions{});
+  PerceptSet first = At(0, {MakePercept("wooden_spoon", 0.7f, kMugAt, 7)});
+  first.live_tracks = {TrackId(7)};
+  anchorer.Update(first);
+  PerceptSet hand = At(0.1, {MakePercept("hand", 0.9f, kMugAt + Eigen::Vector3f(0.03f, 0, 0), 8)});
+  hand.live_tracks = {TrackId(7), TrackId(8)};
+  EXPECT_EQ(Kinds(anchorer.Update(hand)), std::vector<std::string>{"acquire:hand-1"});
+  PerceptSet again = At(0.2, {MakePercept("wooden_spoon", 0.7f, kMugAt, 9)});
+  again.live_tracks = {TrackId(8), TrackId(9)};
+  EXPECT_EQ(Kinds(anchorer.Update(again)), std::vector<std::string>{"reacquire:wooden-spoon-1"});
+}
+
 // Two mugs next to one anchor: one-to-one gives the second its own anchor;
 // the paper's literal rule lets both re-acquire the same one.
 TEST(AnchorerTest, OneToOneVersusPaperAssignment) {

@@ -20,6 +20,9 @@
 //     score (d_obj + d_pos) first, each anchor and percept at most once
 //     (kOneToOne); the paper's literal rule, every percept re-acquiring its
 //     own best candidate even if another percept took it, is kPaper.
+//     Decision: an anchor whose tracker is still live (PerceptSet::
+//     live_tracks; its object is occluded or in contact) is held by it, and
+//     is no candidate for another tracker's percept.
 //  3. re-acquire a candidate's anchor, binding the percept's tracker to it;
 //     acquire a new anchor for each percept left over.
 //  4. lifespan: an anchor neither tracked nor re-acquired loses the frame's

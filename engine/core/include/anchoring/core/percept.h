@@ -52,6 +52,11 @@ struct PerceptSet {
   std::uint64_t frame_sequence = 0;
   Time stamp{};
   std::vector<Percept> percepts;
+  /// The trackers still following an object after this frame, whether or
+  /// not they gave a percept in it (occluded, or in contact with another
+  /// object). Anchoring does not re-acquire an anchor whose tracker is here
+  /// for another percept: that tracker still holds the anchor's object.
+  std::vector<TrackId> live_tracks;
 };
 
 }  // namespace anchoring

@@ -132,9 +132,7 @@ TEST(PerceptionSimTest, SegmentedCentroidsAreWithinACentimetre) {
   EXPECT_LE(ScoreSegmentation().median_centroid_error_m, kMaxMedianCentroidErrorM);
 }
 
-// KNOWN FAILING (issue 4, 2026-12-14): recall is 0.935. Half the misses are a
-// wooden spoon lying flat, under the 1 cm height cut. README.md, Known gaps.
-TEST(PerceptionSimTest, DISABLED_SegmentationFindsVisibleSeparateObjects) {
+TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
   EXPECT_GE(ScoreSegmentation().recall, kMinRecall);
 }
 

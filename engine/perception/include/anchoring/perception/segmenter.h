@@ -89,9 +89,11 @@ struct SegmenterOptions {
   /// knife, an orange at 1.1 m) show only 500-900 pixels.
   int min_cluster_points = 400;
   /// What counts as "on the table": points whose height above the table plane
-  /// lies in [min, max]. min clears the table's own noise; max drops walls,
+  /// lies in [min, max]. min clears the table's own noise: the cut is this
+  /// floor or three times the depth noise at the point's range, whichever is
+  /// more (7.3 mm at 1.2 m, 18 mm at 2 m; segmenter.cc); max drops walls,
   /// people and shelves behind it.
-  float min_height_above_table_m = 0.01f;
+  float min_height_above_table_m = 0.007f;
   float max_height_above_table_m = 0.5f;
 
   /// Refinement: split clusters where touching or stacked objects meet.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 namespace anchoring::perception {
 namespace {
 
@@ -44,6 +46,27 @@ std::vector<int> PixelsAt(const Frame& f, float z) {
 
 const Rgb8 kRed{200, 30, 30};
 const Rgb8 kBlue{30, 30, 200};
+
+// The footprint is where the model agrees with the frame: on the object's
+// own pixels while it is there; nowhere once a differently coloured patch
+// stands in its place at the same depth (depth agrees, colour does not), or
+// it is gone.
+TEST(TrackerPoolTest, FootprintIsWhereTheModelAgreesWithTheFrame) {
+  TrackerOptions options;
+  TrackerPool pool(options);
+  const Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+  const Frame frame = Render({box});
+  const std::vector<int> pixels = PixelsAt(frame, 1.0f);
+  const TrackId id = pool.Seed(frame, pixels);
+  const std::vector<int> footprint = pool.Footprint(id, frame);
+  EXPECT_GE(footprint.size(), static_cast<std::size_t>(0.9 * options.model_points));
+  for (int p : footprint) EXPECT_TRUE(std::binary_search(pixels.begin(), pixels.end(), p)) << p;
+  Patch blue = box;
+  blue.color = kBlue;
+  EXPECT_TRUE(pool.Footprint(id, Render({blue})).empty());
+  EXPECT_TRUE(pool.Footprint(id, Render({})).empty());
+  EXPECT_TRUE(pool.Footprint(TrackId(99), frame).empty());
+}
 
 // A box moving 1 cm per frame is followed to within a centimetre.
 TEST(TrackerPoolTest, FollowsAMovingObject) {

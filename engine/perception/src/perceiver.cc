@@ -286,6 +286,20 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       else shares[t] = true;
     }
 
+  // A track (new, or revived) that starts from cluster i: fresh memory, and
+  // the cluster's percept.
+  auto start_track = [&](TrackId id, std::size_t i, std::vector<CategoryScore> categories) {
+    TrackMemory& m = memory_[id.value()];
+    m = TrackMemory{};
+    m.categories = std::move(categories);
+    m.last = described[i];
+    m.model_pixels = seg.clusters[i].size();
+    Percept p = described[i];
+    p.categories = m.categories;
+    p.track = id;
+    emit(std::move(p));
+  };
+
   // A cluster that no track explains: an object seen again by a track that
   // lost it, or a new object.
   for (std::size_t i = 0; i < clusters; ++i) {
@@ -323,15 +337,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
         const TrackId id(back);
         pool_.Revive(id, frame, seg.clusters[i]);
         dormant_.erase(back);
-        TrackMemory& m = memory_[back];
-        m = TrackMemory{};
-        m.categories = std::move(categories);
-        m.last = described[i];
-        m.model_pixels = seg.clusters[i].size();
-        Percept p = described[i];
-        p.categories = m.categories;
-        p.track = id;
-        emit(std::move(p));
+        start_track(id, i, std::move(categories));
         continue;
       }
     }
@@ -346,15 +352,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       redetected[again] = true;
       continue;
     }
-    const TrackId id = pool_.Seed(frame, seg.clusters[i]);
-    TrackMemory& m = memory_[id.value()];
-    m.categories = std::move(categories);
-    m.last = described[i];
-    m.model_pixels = seg.clusters[i].size();
-    Percept p = described[i];
-    p.categories = m.categories;
-    p.track = id;
-    emit(std::move(p));
+    start_track(pool_.Seed(frame, seg.clusters[i]), i, std::move(categories));
   }
   for (std::size_t t = 0; t < tracks.size(); ++t) {
     const TrackState& s = tracks[t];

@@ -182,6 +182,18 @@ std::vector<bool> SplitUnexplained(Segmentation& seg, const std::vector<std::vec
   return flags;
 }
 
+// The smallest 3D distance between two clusters' points, on a subsample of
+// each (every stride-th pixel): an upper bound within a few millimetres.
+float ClusterGap(const Frame& frame, const std::vector<int>& a, const std::vector<int>& b) {
+  const std::size_t stride_a = std::max<std::size_t>(1, a.size() / 200), stride_b = std::max<std::size_t>(1, b.size() / 200);
+  float best = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < a.size(); i += stride_a) {
+    const Eigen::Vector3f& p = frame.points[a[i]];
+    for (std::size_t j = 0; j < b.size(); j += stride_b) best = std::min(best, (frame.points[b[j]] - p).squaredNorm());
+  }
+  return std::sqrt(best);
+}
+
 }  // namespace
 
 // What a track remembers of its object between frames.
@@ -222,15 +234,15 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     times_.segmentation = seg.times;
   };
   double classify_ms = 0;
-  auto classify = [&](std::size_t cluster) -> std::vector<CategoryScore> {
+  auto ClassifyOne = [&](const Percept& percept, const ClusterAppearance& a) -> std::vector<CategoryScore> {
     if (!classifier_) return {};
     const auto tc = Clock::now();
-    const ClusterAppearance& a = appearances[cluster];
-    ClassifierInput input{CropView{a.width, a.height, a.crop.data()}, &described[cluster], &a.histogram};
+    ClassifierInput input{CropView{a.width, a.height, a.crop.data()}, &percept, &a.histogram};
     Result<std::vector<CategoryScore>> scores = classifier_->Classify(input);
     classify_ms += Ms(tc, Clock::now());
     return scores.ok() ? std::move(scores).value() : std::vector<CategoryScore>{};
   };
+  auto classify = [&](std::size_t cluster) { return ClassifyOne(described[cluster], appearances[cluster]); };
 
   if (!options_.track) {
     describe();
@@ -267,9 +279,97 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   std::vector<bool> off_hand =
       SplitUnexplained(seg, footprints, radii, deformable, claims(), options_.min_unexplained_pixels);
   off_hand.resize(seg.clusters.size(), false);
-  const std::vector<std::vector<std::size_t>> claimed = claims();
+  std::vector<std::vector<std::size_t>> claimed = claims();
   times_.track_ms = Ms(tt, Clock::now());
   describe();
+
+  // Parts of one object: a glass bottle cut in two by the depth it loses, a
+  // plate cut in two by the cup on it. Two clusters of the same category,
+  // within part_gap_m of each other, whose union the classifier calls that
+  // category at least as confidently as either part, are one object. A track
+  // on each means one of them is a duplicate: the younger is absorbed (its id
+  // ends; the older re-learns its model from the whole).
+  std::vector<bool> absorbed(tracks.size(), false);
+  if (classifier_ && options_.join_parts) {
+    std::vector<std::vector<CategoryScore>> part_categories(seg.clusters.size());
+    std::vector<int> owner(seg.clusters.size(), -1);  // the one track claiming it; -2: several
+    for (std::size_t t = 0; t < tracks.size(); ++t)
+      for (std::size_t c : claimed[t]) owner[c] = owner[c] == -1 ? static_cast<int>(t) : -2;
+    for (std::size_t c = 0; c < seg.clusters.size(); ++c) {
+      if (owner[c] == -2 || off_hand[c]) continue;
+      part_categories[c] = owner[c] >= 0 ? memory_[tracks[owner[c]].id.value()].categories : classify(c);
+    }
+    bool joined = false;
+    for (std::size_t i = 0; i < seg.clusters.size(); ++i) {
+      if (part_categories[i].empty() || part_categories[i].front().category == options_.occluder_category) continue;
+      for (std::size_t j = i + 1; j < seg.clusters.size(); ++j) {
+        if (part_categories[j].empty() || part_categories[j].front().category != part_categories[i].front().category)
+          continue;
+        if (owner[i] >= 0 && owner[i] == owner[j]) continue;
+        if (ClusterGap(frame, seg.clusters[i], seg.clusters[j]) > options_.part_gap_m) continue;
+        std::vector<int> whole;
+        std::merge(seg.clusters[i].begin(), seg.clusters[i].end(), seg.clusters[j].begin(), seg.clusters[j].end(),
+                   std::back_inserter(whole));
+        Segmentation one;
+        one.width = seg.width;
+        one.height = seg.height;
+        one.table = seg.table;
+        one.clusters = {whole};
+        const std::vector<Percept> whole_percept = Describe(frame, one);
+        const ClusterAppearance a = DescribeAppearance(frame, whole, whole_percept[0].image_box);
+        std::vector<CategoryScore> whole_categories = ClassifyOne(whole_percept[0], a);
+        const float part_best =
+            std::max(part_categories[i].front().probability, part_categories[j].front().probability);
+        if (whole_categories.empty() || whole_categories.front().category != part_categories[i].front().category ||
+            whole_categories.front().probability < part_best)
+          continue;
+        // Join j into i; the older track (lower id) keeps the object.
+        int keep = owner[i], gone = owner[j];
+        if (keep >= 0 && gone >= 0 && tracks[gone].id.value() < tracks[keep].id.value()) std::swap(keep, gone);
+        if (keep < 0) keep = gone, gone = -1;
+        if (gone >= 0) absorbed[gone] = true;
+        seg.clusters[i] = std::move(whole);
+        seg.clusters[j].clear();
+        part_categories[i] = std::move(whole_categories);
+        part_categories[j].clear();
+        owner[i] = keep;
+        if (keep >= 0) {
+          pool_.Refresh(tracks[keep].id, frame, seg.clusters[i]);
+          TrackMemory& m = memory_[tracks[keep].id.value()];
+          m.categories = part_categories[i];
+          m.model_pixels = seg.clusters[i].size();
+          m.frames_since_refresh = m.frames_since_classified = 0;
+        }
+        joined = true;
+      }
+    }
+    if (joined) {
+      std::vector<std::vector<int>> kept;
+      std::vector<bool> kept_off_hand;
+      for (std::size_t c = 0; c < seg.clusters.size(); ++c)
+        if (!seg.clusters[c].empty()) {
+          kept.push_back(std::move(seg.clusters[c]));
+          kept_off_hand.push_back(off_hand[c]);
+        }
+      // Largest first again, the flags carried along.
+      std::vector<std::size_t> order(kept.size());
+      for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
+      std::stable_sort(order.begin(), order.end(),
+                       [&](std::size_t a, std::size_t b) { return kept[a].size() > kept[b].size(); });
+      seg.clusters.clear();
+      off_hand.clear();
+      for (std::size_t c : order) {
+        seg.clusters.push_back(std::move(kept[c]));
+        off_hand.push_back(kept_off_hand[c]);
+      }
+      Relabel(seg);
+      for (std::size_t t = 0; t < tracks.size(); ++t)
+        if (!absorbed[t]) footprints[t] = pool_.Footprint(tracks[t].id, frame);
+        else footprints[t].clear();
+      claimed = claims();
+      describe();
+    }
+  }
 
   const std::size_t clusters = seg.clusters.size();
   std::vector<std::vector<std::size_t>> claimants(clusters);  // cluster -> tracks claiming it
@@ -315,7 +415,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     float nearest = options_.redetect_radius_m;
     for (std::size_t t = 0; t < tracks.size() && !top.empty() && top != options_.occluder_category; ++t) {
       const TrackMemory& m = memory_[tracks[t].id.value()];
-      if (own[t] >= 0 || redetected[t] || m.categories.empty() || m.categories.front().category != top) continue;
+      if (own[t] >= 0 || redetected[t] || absorbed[t] || m.categories.empty() || m.categories.front().category != top) continue;
       const float d = (tracks[t].position - described[i].position).norm();
       if (d < nearest) {
         nearest = d;
@@ -356,6 +456,11 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   }
   for (std::size_t t = 0; t < tracks.size(); ++t) {
     const TrackState& s = tracks[t];
+    if (absorbed[t]) {  // a duplicate on part of another track's object: gone for good, not dormant
+      pool_.Drop(s.id);
+      memory_.erase(s.id.value());
+      continue;
+    }
     TrackMemory& m = memory_[s.id.value()];
     if (redetected[t]) {
       m.last = described[own[t]];

@@ -1,5 +1,6 @@
 #include "anchoring/perception/tracker.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -35,13 +36,37 @@ Eigen::Vector2f Chroma(const Rgb8& c) {
 // The cost of a model point against the frame, and what it says.
 enum class Evidence { kInlier, kOutlier, kOccluded, kUnknown };
 
+// A particle: the model's centroid (camera frame) and its rotation about that
+// centroid, relative to the model as it was learnt.
+struct Pose {
+  Eigen::Vector3f t = Eigen::Vector3f::Zero();
+  Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+};
+
+// exp of a rotation vector (axis * angle) as a unit quaternion.
+Eigen::Quaternionf ExpRotation(const Eigen::Vector3f& w) {
+  const float angle = w.norm();
+  if (angle < 1e-9f) return Eigen::Quaternionf::Identity();
+  return Eigen::Quaternionf(Eigen::AngleAxisf(angle, w / angle));
+}
+
+// log of a unit quaternion as a rotation vector, the short way round.
+Eigen::Vector3f LogRotation(Eigen::Quaternionf q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const float s = q.vec().norm();
+  if (s < 1e-9f) return Eigen::Vector3f::Zero();
+  return q.vec() * (2.0f * std::atan2(s, q.w()) / s);
+}
+
 }  // namespace
 
 struct TrackerPool::Filter {
   TrackState state;
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();  // estimate, relative to the model
+  Eigen::Vector3f angular_velocity = Eigen::Vector3f::Zero();      // rotation vector per frame
   std::vector<Eigen::Vector3f> model;   // offsets from the centroid
   std::vector<Eigen::Vector2f> chroma;  // model point colours
-  std::vector<Eigen::Vector3f> particles;
+  std::vector<Pose> particles;
   std::vector<float> log_weights;
 };
 
@@ -55,9 +80,9 @@ struct Score {
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
 constexpr float kNeutralCost = 2.0f;    // an occluded or unknown point: no evidence either way
 
-Score ScoreAt(const TrackerPool::Filter& f, const Eigen::Vector3f& centroid, const Frame& frame,
-              const TrackerOptions& o) {
+Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o) {
   Score s;
+  const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float inv_d2 = 1.0f / (o.distance_sigma_m * o.distance_sigma_m);
@@ -68,7 +93,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Eigen::Vector3f& centroid, con
   const float inlier_d2 = 4.0f * o.distance_sigma_m * o.distance_sigma_m;
   const float inlier_c2 = 4.0f * o.color_sigma * o.color_sigma;
   for (std::size_t i = 0; i < f.model.size(); ++i) {
-    const Eigen::Vector3f p = centroid + f.model[i];
+    const Eigen::Vector3f p = pose.t + rotation * f.model[i];
     if (!(p.z() > 0.05f)) {
       s.cost += kNeutralCost;
       continue;
@@ -153,13 +178,16 @@ void TrackerPool::Revive(TrackId id, const Frame& frame, const std::vector<int>&
   Eigen::Vector3f centroid;
   LearnModel(f, frame, cluster_pixels, options_.model_points, rng_state_, &centroid);
   f.state.id = id;
+  f.state.model_generation = ++models_learnt_;
   f.state.position = centroid;
   f.state.support = 1.0f;
   f.state.visible = 1.0f;
   f.particles.resize(options_.particles);
   f.log_weights.assign(options_.particles, 0.0f);
-  for (Eigen::Vector3f& p : f.particles)
-    p = centroid + options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+  for (Pose& p : f.particles) {
+    p.t = centroid + options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+    p.q = Eigen::Quaternionf::Identity();
+  }
   filters_.push_back(std::move(f));
 }
 
@@ -168,9 +196,18 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
     if (f.state.id != id) continue;
     Eigen::Vector3f centroid;
     LearnModel(f, frame, cluster_pixels, options_.model_points, rng_state_, &centroid);
+    // The new model is learnt as the object stands now: the particles keep
+    // their spread about the estimate, re-expressed against it.
     const Eigen::Vector3f shift = centroid - f.state.position;
-    for (Eigen::Vector3f& p : f.particles) p += shift;
+    const Eigen::Quaternionf unturn = f.orientation.conjugate();
+    for (Pose& p : f.particles) {
+      p.t += shift;
+      p.q = (p.q * unturn).normalized();
+    }
+    f.orientation = Eigen::Quaternionf::Identity();
     f.state.position = centroid;
+    f.state.rotation_rad = 0.0f;
+    f.state.model_generation = ++models_learnt_;
     return true;
   }
   return false;
@@ -179,43 +216,71 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
 void TrackerPool::Update(const Frame& frame) {
   if (!frame.organized()) return;
   const int n = options_.particles;
+  const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   for (Filter& f : filters_) {
     ++f.state.age_frames;
-    const Eigen::Vector3f previous = f.state.position;
-    const Eigen::Vector3f predicted = previous + f.state.velocity;
+    const Pose previous{f.state.position, f.orientation};
+    const Eigen::Quaternionf turn = ExpRotation(f.angular_velocity);
+    const Pose predicted{previous.t + f.state.velocity, (turn * previous.q).normalized()};
     const Score at_prediction = ScoreAt(f, predicted, frame, options_);
     const int model_size = static_cast<int>(f.model.size());
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
     if (visible_fraction < options_.min_visible_fraction) {
       // Occluded: coast on the damped velocity, keep the particle cloud with it.
-      f.state.position = predicted;
-      for (Eigen::Vector3f& p : f.particles) p += f.state.velocity;
+      f.state.position = predicted.t;
+      f.orientation = predicted.q;
+      for (Pose& p : f.particles) {
+        p.t += f.state.velocity;
+        p.q = (turn * p.q).normalized();
+      }
       f.state.velocity *= options_.velocity_damping;
+      f.angular_velocity *= options_.velocity_damping;
       f.state.visible = visible_fraction;
       ++f.state.occluded_frames;
       continue;
     }
-    // Predict: constant velocity plus a random walk.
-    for (Eigen::Vector3f& p : f.particles)
-      p += f.state.velocity +
-           options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+    // Predict: constant (damped) linear and angular velocity plus a random
+    // walk; the rotation turns the model about its centroid.
+    for (Pose& p : f.particles) {
+      p.t += f.state.velocity +
+             options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+      if (rotation_sigma > 0)
+        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_),
+                                                            Gaussian(rng_state_))) *
+               turn * p.q)
+                  .normalized();
+    }
     // Weigh. The temperature keeps ~30 points' worth of sharpness whatever the
     // model size, so that the weights do not collapse onto one particle.
     const float temperature = std::max(1.0f, model_size / 30.0f);
     float best = -std::numeric_limits<float>::infinity();
+    int best_index = 0;
     for (int i = 0; i < n; ++i) {
       f.log_weights[i] = -0.5f * ScoreAt(f, f.particles[i], frame, options_).cost / temperature;
-      best = std::max(best, f.log_weights[i]);
+      if (f.log_weights[i] > best) {
+        best = f.log_weights[i];
+        best_index = i;
+      }
     }
     std::vector<float> w(n);
     double total = 0;
     for (int i = 0; i < n; ++i) total += (w[i] = std::exp(f.log_weights[i] - best));
+    // The weighted mean pose; quaternions are averaged on the best one's
+    // hemisphere (a good approximation for a concentrated cloud).
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int i = 0; i < n; ++i) mean += (w[i] / total) * f.particles[i].cast<double>();
+    Eigen::Vector4d mean_q = Eigen::Vector4d::Zero();
+    const Eigen::Quaternionf& reference = f.particles[best_index].q;
+    for (int i = 0; i < n; ++i) {
+      const double wi = w[i] / total;
+      mean += wi * f.particles[i].t.cast<double>();
+      const float sign = f.particles[i].q.dot(reference) < 0 ? -1.0f : 1.0f;
+      mean_q += wi * (sign * f.particles[i].q.coeffs()).cast<double>();
+    }
     f.state.position = mean.cast<float>();
+    f.orientation = Eigen::Quaternionf(mean_q.cast<float>().normalized());
     // Systematic resampling.
-    std::vector<Eigen::Vector3f> resampled(n);
+    std::vector<Pose> resampled(n);
     const double step = total / n;
     double target = Uniform(rng_state_) * step, cumulative = w[0];
     for (int i = 0, j = 0; i < n; ++i) {
@@ -225,12 +290,14 @@ void TrackerPool::Update(const Frame& frame) {
     }
     f.particles.swap(resampled);
 
-    const Score at_estimate = ScoreAt(f, f.state.position, frame, options_);
+    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, frame, options_);
     f.state.visible = static_cast<float>(at_estimate.visible) / std::max(1, model_size);
     f.state.support = static_cast<float>(at_estimate.inliers) / std::max(1, at_estimate.visible);
     f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
     f.state.occluded_frames = 0;
-    f.state.velocity = options_.velocity_damping * (f.state.position - previous);
+    f.state.velocity = options_.velocity_damping * (f.state.position - previous.t);
+    f.angular_velocity = options_.velocity_damping * LogRotation(f.orientation * previous.q.conjugate());
+    f.state.rotation_rad = LogRotation(f.orientation).norm();
   }
 }
 
@@ -259,8 +326,9 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
   pixels.reserve(it->model.size());
+  const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
-    const Eigen::Vector3f p = it->state.position + offset;
+    const Eigen::Vector3f p = it->state.position + rotation * offset;
     if (!(p.z() > 0.05f)) continue;
     const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
     const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));

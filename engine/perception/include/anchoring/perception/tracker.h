@@ -2,9 +2,11 @@
 // cluster (paper §3.1: "a pool of particle filters, one filter for each
 // detected object", after Rusu and Cousins 2011, PCL's tracking module).
 //
-// Each filter tracks the 3D translation of a reference model (a subsample of
-// the seed cluster's points and colours, relative to its centroid) with a
-// constant-velocity motion model. Unlike PCL's tracker, which finds each model
+// Each filter tracks the 6-DOF pose of a reference model (a subsample of
+// the seed cluster's points and colours, relative to its centroid): the
+// centroid's translation and a rotation about it, as PCL's tracker does, with
+// a constant-velocity motion model in both. A hand turns a spoon upright; a
+// translation-only filter slides off it. Unlike PCL's tracker, which finds each model
 // point's nearest neighbour with an octree, the likelihood uses *projective
 // association*: a model point moved by a particle is projected through the
 // intrinsics and compared with the organized frame's point at that pixel. That
@@ -33,7 +35,9 @@ struct TrackerOptions {
   int particles = 200;                 // per track
   int model_points = 150;              // reference points sampled from the seed cluster
   float motion_sigma_m = 0.006f;       // random-walk std of the translation per frame (30 Hz)
-  float velocity_damping = 0.7f;       // fraction of the estimated velocity kept per frame
+  float velocity_damping = 0.7f;       // fraction of the estimated (linear and angular) velocity kept per frame
+  bool track_rotation = true;          // particles carry a rotation about the model centroid (6-DOF), else translation only
+  float rotation_sigma_rad = 0.04f;    // random-walk std of the rotation per frame and axis (2.3 degrees)
   float distance_sigma_m = 0.008f;     // std of a model point's 3D distance to its observation
   float color_sigma = 0.12f;           // std of the chromaticity difference (r, g of r+g+b)
   float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
@@ -49,6 +53,10 @@ struct TrackState {
   TrackId id;
   Eigen::Vector3f position = Eigen::Vector3f::Zero();  // camera frame, metres: the tracked centroid
   Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame
+  float rotation_rad = 0.0f;  // how far the object has turned since its model was learnt
+  std::uint64_t model_generation = 0;  // changes whenever the model is (re-)learnt (seed, revive,
+                                       // refresh): the position is the centroid of the surface
+                                       // seen then, carried along since
   float support = 0.0f;   // fraction of visible model points that matched the frame (depth and colour), at the estimate
   float visible = 0.0f;   // fraction of model points neither occluded nor out of view
   int unsupported_frames = 0;
@@ -106,6 +114,7 @@ class TrackerPool {
  private:
   TrackerOptions options_;
   std::uint32_t next_id_ = 1;
+  std::uint64_t models_learnt_ = 0;
   std::uint64_t rng_state_;
   std::vector<Filter> filters_;
 };

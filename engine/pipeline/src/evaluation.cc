@@ -230,7 +230,7 @@ IdentityScores ScoreIdentities(const std::vector<EvaluationFrame>& frames, const
       const bool near_object = std::any_of(frame.truth.begin(), frame.truth.end(), [&](const TruthObservation& o) {
         return Distance(o.position, h.position) <= t;
       });
-      if (h.on_occluder && !near_object) {
+      if (h.named_occluder || (h.on_occluder && !near_object)) {
         ++a.hand_frames;
         ++scores.hand_observations;
         continue;
@@ -454,6 +454,7 @@ EvaluationFrame MakeEvaluationFrame(const Frame& frame, const anchors::AnchorDel
       if (a.anchor_id == id) h.category = a.category;
     h.surface_label = SurfaceLabel(frame, h.position, options.match_distance_m);
     h.on_occluder = !options.include_hand && h.surface_label == FrameTruth::kOccluderLabel;
+    h.named_occluder = !options.include_hand && h.category == options.perceiver.occluder_category;
     out.anchors.push_back(std::move(h));
   }
   return out;

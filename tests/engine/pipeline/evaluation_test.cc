@@ -204,6 +204,26 @@ TEST(EvaluationTest, OccluderObservationNearAnObjectCounts) {
   EXPECT_EQ(s.matches, 1);
 }
 
+// An anchor that calls itself the hand is left out even beside an object:
+// the grater's own anchor, 6 cm off while the hand covers half of it, is a
+// miss, not an identity switch to the hand's anchor 1 cm from it.
+TEST(EvaluationTest, AnchorNamedAsTheHandIsLeftOutEvenNearAnObject) {
+  std::vector<EvaluationFrame> frames(3);
+  const Eigen::Vector3f off(0.06f, 0.0f, 0.0f);
+  for (int k = 0; k < 3; ++k) {
+    frames[k].truth = {Truth(1, kA, "grater")};
+    AnchorObservation hand = Hypothesis("hand-1", kA + kNudge, "hand");
+    hand.named_occluder = true;
+    frames[k].anchors = {Hypothesis("grater-1", k == 1 ? kA + off : kA, "grater"), hand};
+  }
+  const IdentityScores s = ScoreIdentities(frames);
+  EXPECT_EQ(s.hand_observations, 3);
+  EXPECT_EQ(s.matches, 2);
+  EXPECT_EQ(s.misses, 1);
+  EXPECT_EQ(s.id_switches, 0);
+  EXPECT_EQ(s.fragmentations, 1);
+}
+
 // The per-frame matching maximises the matches first: anchor p is nearest
 // to object 1 but also the only one within reach of object 2, so the
 // Hungarian method gives p to 2 and q to 1 (a greedy nearest-first matching

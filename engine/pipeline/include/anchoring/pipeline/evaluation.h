@@ -62,6 +62,11 @@ struct AnchorObservation {
   /// position are the occluder's). Such an observation that no object is
   /// near is a "don't care": left out of every count (see ScoreIdentities).
   bool on_occluder = false;
+  /// The anchor's category is the occluder's ("hand"): the system itself
+  /// reports it as the hand, not as an object. Also a "don't care", wherever
+  /// it lies: objects are scored against the anchors that claim to be
+  /// objects, as a class-specific MOT benchmark scores one class.
+  bool named_occluder = false;
   /// For diagnosis only: the ground-truth label that most labelled points
   /// near the position carry (an object_id, FrameTruth::kOccluderLabel for
   /// the hand and arm, 0 for none): which surface the anchor lies on.

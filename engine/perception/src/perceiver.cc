@@ -296,7 +296,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     for (std::size_t t = 0; t < tracks.size(); ++t)
       for (std::size_t c : claimed[t]) owner[c] = owner[c] == -1 ? static_cast<int>(t) : -2;
     for (std::size_t c = 0; c < seg.clusters.size(); ++c) {
-      if (owner[c] == -2 || off_hand[c]) continue;
+      if (owner[c] == -2) continue;
       part_categories[c] = owner[c] >= 0 ? memory_[tracks[owner[c]].id.value()].categories : classify(c);
     }
     bool joined = false;

@@ -71,7 +71,7 @@ struct PerceiverOptions {
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
   int max_unclaimed_frames = 10;        // a visible track in no cluster for longer is dropped (it left its object)
   bool join_parts = true;               // two same-category clusters this near, whose union the classifier calls
-  float part_gap_m = 0.06f;             // that category at least as confidently, are one object (and one track)
+  float part_gap_m = 0.12f;             // that category at least as confidently, are one object (and one track)
 };
 
 /// Milliseconds of the last frame's stages.

@@ -238,11 +238,10 @@ void TrackThrough(const std::string& name) {
   }
 }
 
-// KNOWN FAILING (issue 4, 2026-12-14): the spoon's filter drifts onto the hand
-// once the hand grasps it (median 80 mm with the current segmenter, 3 mm with
-// the one before: the result depends on how the grasp is segmented). The
-// tracker needs an appearance model that tells the hand from the spoon.
-// README.md, Known gaps.
+// KNOWN FAILING (issue 4, 2026-12-14): with 6-DOF filters the spoon keeps
+// its track (1 frame lost of 437) but drifts 23.5 mm (median) while the hand
+// stirs: its filter slides onto the soup and the hand, whose colours are close
+// to the wood's. README.md, Known gaps.
 TEST(PerceptionSimTest, DISABLED_TracksTheSpoonInTheBowl) { TrackThrough("stir"); }
 TEST(PerceptionSimTest, TracksTheKnifeInTheLemon) { TrackThrough("slice"); }
 

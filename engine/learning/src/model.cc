@@ -1,0 +1,94 @@
+#include "anchoring/learning/model.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "anchoring/learning/crbm.h"
+#include "anchoring/learning/hmm.h"
+#include "anchoring/learning/lstm.h"
+
+namespace anchoring::learning {
+
+namespace {
+constexpr const char* kFormat = "anchord-action-model";
+constexpr int kVersion = 1;
+
+nlohmann::json VectorJson(const Eigen::VectorXf& v) { return std::vector<float>(v.data(), v.data() + v.size()); }
+}  // namespace
+
+Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind) {
+  if (kind == "hmm") return std::unique_ptr<ActionModel>(std::make_unique<HmmModel>());
+  if (kind == "crbm") return std::unique_ptr<ActionModel>(std::make_unique<CrbmModel>());
+  if (kind == "lstm") return std::unique_ptr<ActionModel>(std::make_unique<LstmModel>());
+  return InvalidArgumentError("model: unknown kind '" + kind + "' (expected hmm, crbm or lstm)");
+}
+
+Status SaveModel(const ActionModel& model, const std::vector<std::string>& classes, const Preprocessing& p,
+                 const std::filesystem::path& path) {
+  nlohmann::json j;
+  j["format"] = kFormat;
+  j["version"] = kVersion;
+  j["kind"] = model.kind();
+  j["classes"] = classes;
+  j["preprocessing"] = {{"signals", SignalsName(p.signals)}, {"rate_hz", p.rate_hz},
+                        {"velocity_limit", p.velocity_limit}, {"mean", VectorJson(p.mean)},
+                        {"stddev", VectorJson(p.stddev)}};
+  j["model"] = nlohmann::json::parse(model.Serialize());
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) return UnavailableError("model: cannot write " + tmp.string());
+    out << j.dump();
+    if (!out.flush()) return UnavailableError("model: cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return UnavailableError("model: cannot rename " + tmp.string() + ": " + ec.message());
+  return OkStatus();
+}
+
+Result<LoadedModel> LoadModel(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError("model: no file " + path.string());
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::exception& e) {
+    return DataLossError("model: " + path.string() + " is not JSON: " + e.what());
+  }
+  auto fail = [&](const std::string& what) { return DataLossError("model: " + path.string() + ": " + what); };
+  if (!j.is_object() || j.value("format", "") != kFormat) return fail("not an anchord action model (format)");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kVersion)
+    return fail("unsupported version (expected " + std::to_string(kVersion) + ")");
+  LoadedModel out;
+  try {
+    out.classes = j.at("classes").get<std::vector<std::string>>();
+    const nlohmann::json& pj = j.at("preprocessing");
+    Result<Signals> signals = ParseSignals(pj.at("signals").get<std::string>());
+    if (!signals.ok()) return fail("preprocessing.signals: " + signals.status().message());
+    out.preprocessing.signals = *signals;
+    out.preprocessing.rate_hz = pj.at("rate_hz").get<double>();
+    out.preprocessing.velocity_limit = pj.at("velocity_limit").get<float>();
+    const std::vector<float> mean = pj.at("mean").get<std::vector<float>>();
+    const std::vector<float> stddev = pj.at("stddev").get<std::vector<float>>();
+    if (mean.size() != stddev.size()) return fail("preprocessing: mean and stddev differ in size");
+    out.preprocessing.mean = Eigen::Map<const Eigen::VectorXf>(mean.data(), static_cast<Eigen::Index>(mean.size()));
+    out.preprocessing.stddev =
+        Eigen::Map<const Eigen::VectorXf>(stddev.data(), static_cast<Eigen::Index>(stddev.size()));
+    Result<std::unique_ptr<ActionModel>> model = MakeModel(j.at("kind").get<std::string>());
+    if (!model.ok()) return fail(model.status().message());
+    out.model = std::move(model).value();
+    ANCHORING_RETURN_IF_ERROR(out.model->Deserialize(j.at("model").dump()));
+  } catch (const nlohmann::json::exception& e) {
+    return fail(e.what());
+  }
+  if (static_cast<int>(out.classes.size()) != out.model->classes())
+    return fail("classes: " + std::to_string(out.classes.size()) + " names for a model of " +
+                std::to_string(out.model->classes()));
+  return out;
+}
+
+}  // namespace anchoring::learning

@@ -1,0 +1,5 @@
+anchoring_add_test(learning_preprocess_test SRCS preprocess_test.cc DEPS anchoring::learning LABEL unit)
+anchoring_add_test(learning_gmm_hmm_test SRCS gmm_hmm_test.cc DEPS anchoring::learning LABEL unit)
+anchoring_add_test(learning_crbm_test SRCS crbm_test.cc DEPS anchoring::learning LABEL unit)
+anchoring_add_test(learning_lstm_test SRCS lstm_test.cc DEPS anchoring::learning LABEL unit)
+anchoring_add_test(learning_model_test SRCS model_test.cc DEPS anchoring::learning LABEL unit)

@@ -3,6 +3,6 @@
 # LSTM, behind one ActionModel interface; saved as versioned JSON files.
 # Depends on: core. Eigen PUBLIC (through core); nlohmann-json PRIVATE.
 anchoring_add_library(learning
-  SRCS    src/preprocess.cc src/model.cc src/gmm.cc src/hmm.cc src/crbm.cc src/lstm.cc
+  SRCS    src/preprocess.cc src/experiment.cc src/model.cc src/gmm.cc src/hmm.cc src/crbm.cc src/lstm.cc
   PUBLIC  anchoring::core
   PRIVATE nlohmann_json::nlohmann_json)

@@ -1,8 +1,10 @@
 # pipeline: the one place that wires the stages (source -> perception ->
 # anchoring -> history) and owns their threads; also turns --source specs into
 # FrameSources.
-# Depends on: core, sensor, sim, perception, anchors, history.
+# Depends on: core, sensor, sim, perception, anchors, history, learning.
+# nlohmann-json PRIVATE.
 anchoring_add_library(pipeline
-  SRCS    src/engine.cc src/source_factory.cc src/classifier_training.cc src/evaluation.cc
+  SRCS    src/engine.cc src/source_factory.cc src/classifier_training.cc src/evaluation.cc src/action_dataset.cc
   PUBLIC  anchoring::core anchoring::sensor anchoring::sim anchoring::perception anchoring::anchors
-          anchoring::history)
+          anchoring::history anchoring::learning
+  PRIVATE nlohmann_json::nlohmann_json)

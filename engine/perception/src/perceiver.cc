@@ -220,6 +220,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   PerceptSet out;
   out.frame_sequence = frame.sequence;
   out.stamp = frame.stamp;
+  if (seg.table) out.table_plane = seg.table->coefficients;
   auto emit = [&](Percept p) {
     p.index = PerceptIndex(static_cast<std::uint32_t>(out.percepts.size()));
     out.percepts.push_back(std::move(p));

@@ -20,6 +20,9 @@ const std::vector<Command>& Commands() {
        "file"},
       {"evaluate", "score anchoring against the simulator's ground truth: evaluate anchoring (IDF1, ID switches)",
        &EvaluateFlags, &RunEvaluate, "what"},
+      {"dataset", "build the action data set: simulated scenarios through the pipeline, two anchors' trajectories each",
+       &DatasetFlags, &RunDataset, "what"},
+      {"train", "train an action model (hmm, crbm, lstm) on a data set and save it", &TrainFlags, &RunTrain},
   };
   return kCommands;
 }

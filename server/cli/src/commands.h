@@ -40,9 +40,16 @@ int RunSegment(const po::variables_map& flags);
 po::options_description EvaluateFlags();
 int RunEvaluate(const po::variables_map& flags);
 
+po::options_description TrainFlags();
+int RunTrain(const po::variables_map& flags);
+
+po::options_description DatasetFlags();
+int RunDataset(const po::variables_map& flags);
+
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);
 int RunHistoryBench(const po::variables_map& flags);
+int RunLearningBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);

@@ -26,6 +26,7 @@
 #include "anchoring/pipeline/evaluation.h"
 #include "commands.h"
 #include "config.h"
+#include "learning_commands.h"
 
 namespace anchoring::cli {
 
@@ -149,7 +150,7 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
 po::options_description EvaluateFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring")
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring or learning")
       ("scenarios", po::value<int>()->default_value(20), "scenarios to run, cycling pour, stir, put, grate, slice")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
@@ -159,14 +160,21 @@ po::options_description EvaluateFlags() {
       ("match-distance", po::value<double>()->default_value(0.05, "0.05"), "metres within which an anchor matches an object")
       ("min-visible-pixels", po::value<int>()->default_value(200),
        "an object counts in a frame when this many of its pixels have depth")
-      ("include-hand", "count the hand and arm as one more object (default: anchors on it are counted apart)");
+      ("include-hand", "count the hand and arm as one more object (default: anchors on it are counted apart)")
+      ("data", po::value<std::string>(), "learning: the data set (anchord dataset build)")
+      ("models", po::value<std::string>()->default_value("hmm,crbm,lstm"), "learning: models to train")
+      ("signals", po::value<std::string>()->default_value("all"),
+       "learning: inputs, comma-separated (pos, vel, acc, pos+vel, pos+vel+acc) or all")
+      ("splits", po::value<std::string>()->default_value("random,by-scenario"), "learning: random, by-scenario")
+      ("max-epochs", po::value<int>()->default_value(0), "learning: epoch cap per fit; 0: each model's default");
   return d;
 }
 
 int RunEvaluate(const po::variables_map& vm) {
   if (!vm.count("what")) return UsageError("evaluate", "say what to evaluate, e.g. 'anchord evaluate anchoring'");
   const std::string what = vm["what"].as<std::string>();
-  if (what != "anchoring") return UsageError("evaluate", "unknown evaluation '" + what + "'; use anchoring");
+  if (what == "learning") return RunLearningEvaluation(vm);
+  if (what != "anchoring") return UsageError("evaluate", "unknown evaluation '" + what + "'; use anchoring or learning");
   pipeline::AnchoringEvaluationOptions options;
   options.scenarios = vm["scenarios"].as<int>();
   if (options.scenarios < 1 || options.scenarios > 10000)

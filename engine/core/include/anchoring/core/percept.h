@@ -57,6 +57,10 @@ struct PerceptSet {
   /// object). Anchoring does not re-acquire an anchor whose tracker is here
   /// for another percept: that tracker still holds the anchor's object.
   std::vector<TrackId> live_tracks;
+  /// The table the percepts stand on, n . p + d = 0 in the camera frame with
+  /// n pointing up (away from the table, towards the camera); empty when
+  /// none was found or the source gives no points (external detections).
+  std::optional<Eigen::Vector4f> table_plane;
 };
 
 }  // namespace anchoring

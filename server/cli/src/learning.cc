@@ -1,0 +1,289 @@
+// anchord train and anchord evaluate learning (paper §4.1-4.3), over a data
+// set from `anchord dataset build`:
+//
+//   train     --data FILE --model hmm|crbm|lstm [--signals pos+vel]
+//             [--split random|by-scenario] --out MODEL: prepares the data
+//             (learning::Prepare: rotations, 80/10/10, swapped anchors,
+//             normalisation), fits on the training part with early stopping
+//             on the validation part, saves the model (with its
+//             preprocessing), and prints its test scores.
+//   evaluate learning --data FILE [--models hmm,crbm,lstm] [--signals all]
+//             [--splits random,by-scenario]: Table 1 (per-sample accuracy per
+//             model and input), Figure 9A (accuracy against the percent of
+//             the action) and Table 2 (confusion after action averaging) for
+//             pos+vel, for each split. Markdown, or one JSON object (--json).
+//
+// Both show a progress bar on stderr: epoch, loss, validation accuracy, ETA.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "anchoring/learning/experiment.h"
+#include "anchoring/learning/model.h"
+#include "anchoring/pipeline/action_dataset.h"
+#include "commands.h"
+#include "config.h"
+#include "learning_commands.h"
+
+namespace anchoring::cli {
+
+const std::vector<std::string>& ActionClasses() {
+  static const std::vector<std::string> kClasses = {"pour", "put", "stir", "grate", "slice"};
+  return kClasses;
+}
+
+Result<std::vector<learning::LabelledTrajectory>> LoadLabelled(const std::string& path) {
+  Result<std::vector<pipeline::ActionEpisode>> episodes = pipeline::LoadActionDataset(path);
+  if (!episodes.ok()) return episodes.status();
+  std::vector<learning::LabelledTrajectory> out;
+  const std::vector<std::string>& classes = ActionClasses();
+  for (const pipeline::ActionEpisode& e : *episodes) {
+    const auto it = std::find(classes.begin(), classes.end(), e.action);
+    if (it == classes.end()) return DataLossError("dataset: " + path + ": unknown action '" + e.action + "'");
+    out.push_back({e.trajectory, static_cast<int>(it - classes.begin()), e.scenario + "-" + std::to_string(e.seed)});
+  }
+  if (out.empty()) return DataLossError("dataset: " + path + ": no episodes");
+  return out;
+}
+
+namespace {
+
+std::string Duration(double seconds) {
+  const int s = static_cast<int>(std::lround(seconds));
+  char buf[32];
+  if (s >= 60) std::snprintf(buf, sizeof buf, "%dm%02ds", s / 60, s % 60);
+  else std::snprintf(buf, sizeof buf, "%ds", s);
+  return buf;
+}
+
+}  // namespace
+
+std::function<void(const learning::EpochReport&)> ProgressBar(const std::string& label) {
+  return [label](const learning::EpochReport& r) {
+    const double per = r.epoch > 0 ? r.seconds / r.epoch : 0;
+    const int width = 20;
+    const int filled = r.max_epochs > 0 ? std::min(width, width * r.epoch / r.max_epochs) : 0;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "\r%s [%s%s] epoch %d/%d loss %.4f val %.3f ETA <= %s   ", label.c_str(),
+                  std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), r.epoch, r.max_epochs,
+                  r.loss, r.validation_accuracy, Duration(per * std::max(0, r.max_epochs - r.epoch)).c_str());
+    std::cerr << buf << std::flush;
+  };
+}
+
+Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& episodes, const std::string& kind,
+                            const learning::ProtocolOptions& protocol, int max_epochs) {
+  Result<learning::PreparedData> data = learning::Prepare(episodes, protocol);
+  if (!data.ok()) return data.status();
+  Result<std::unique_ptr<learning::ActionModel>> model = learning::MakeModel(kind);
+  if (!model.ok()) return model.status();
+  learning::FitOptions fit;
+  fit.seed = protocol.seed;
+  if (max_epochs > 0) fit.max_epochs = max_epochs;
+  fit.on_epoch = ProgressBar(kind + " " + learning::SignalsName(protocol.signals) + " " +
+                             learning::SplitName(protocol.split));
+  const auto start = std::chrono::steady_clock::now();
+  const Status fitted = (*model)->Fit(data->train, data->validation, static_cast<int>(ActionClasses().size()), fit);
+  std::cerr << "\n";
+  if (!fitted.ok()) return fitted;
+  TrainedRun run;
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.scores = learning::Score(**model, data->test, static_cast<int>(ActionClasses().size()));
+  run.preprocessing = data->preprocessing;
+  run.model = std::move(model).value();
+  return run;
+}
+
+po::options_description TrainFlags() {
+  po::options_description d;
+  d.add_options()
+      ("data", po::value<std::string>(), "the data set (anchord dataset build)")
+      ("model", po::value<std::string>()->default_value("lstm"), "hmm, crbm or lstm")
+      ("signals", po::value<std::string>()->default_value("pos+vel"), "pos, vel, acc, pos+vel or pos+vel+acc")
+      ("split", po::value<std::string>()->default_value("random"), "random (the paper's) or by-scenario")
+      ("seed", po::value<std::string>()->default_value("1"), "seed of the split and of the model")
+      ("max-epochs", po::value<int>()->default_value(0), "0: the model's own default")
+      ("out", po::value<std::string>(), "the model file to write")
+      ("json", "print the scores as one JSON object");
+  return d;
+}
+
+Result<learning::ProtocolOptions> ParseProtocol(const std::string& signals, const std::string& split,
+                                                const std::string& seed) {
+  learning::ProtocolOptions p;
+  Result<learning::Signals> s = learning::ParseSignals(signals);
+  if (!s.ok()) return s.status();
+  p.signals = *s;
+  if (split == "random") p.split = learning::Split::kRandom;
+  else if (split == "by-scenario") p.split = learning::Split::kByScenario;
+  else return InvalidArgumentError("split: '" + split + "' is not random or by-scenario");
+  Result<std::uint64_t> sd = ParseSeed(seed);
+  if (!sd.ok()) return sd.status();
+  p.seed = *sd;
+  return p;
+}
+
+nlohmann::ordered_json ScoresJson(const learning::Scores& s) {
+  nlohmann::ordered_json confusion = nlohmann::ordered_json::array();
+  for (int r = 0; r < s.averaged_confusion.rows(); ++r) {
+    std::vector<int> row;
+    for (int c = 0; c < s.averaged_confusion.cols(); ++c) row.push_back(s.averaged_confusion(r, c));
+    confusion.push_back(row);
+  }
+  return {{"per_sample_accuracy", s.per_sample_accuracy}, {"averaged_accuracy", s.averaged_accuracy},
+          {"accuracy_by_percent", s.accuracy_by_percent}, {"averaged_confusion", confusion},
+          {"samples", s.samples}, {"actions", s.actions}};
+}
+
+std::string ConfusionTable(const learning::Scores& s) {
+  std::ostringstream out;
+  const std::vector<std::string>& c = ActionClasses();
+  out << "| truth \\ predicted |";
+  for (const std::string& n : c) out << " " << n << " |";
+  out << "\n|---|";
+  for (std::size_t i = 0; i < c.size(); ++i) out << "---|";
+  out << "\n";
+  for (std::size_t r = 0; r < c.size(); ++r) {
+    out << "| " << c[r] << " |";
+    for (std::size_t k = 0; k < c.size(); ++k) out << " " << s.averaged_confusion(r, k) << " |";
+    out << "\n";
+  }
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "\nAveraged accuracy %.2f%% (%lld/%lld actions).\n", 100 * s.averaged_accuracy,
+                static_cast<long long>(std::lround(s.averaged_accuracy * s.actions)), static_cast<long long>(s.actions));
+  out << buf;
+  return out.str();
+}
+
+int RunTrain(const po::variables_map& vm) {
+  if (!vm.count("data")) return UsageError("train", "--data FILE is required (anchord dataset build --out FILE)");
+  if (!vm.count("out")) return UsageError("train", "--out MODEL is required");
+  Result<learning::ProtocolOptions> protocol =
+      ParseProtocol(vm["signals"].as<std::string>(), vm["split"].as<std::string>(), vm["seed"].as<std::string>());
+  if (!protocol.ok()) return UsageError("train", protocol.status().message());
+  const int max_epochs = vm["max-epochs"].as<int>();
+  if (max_epochs < 0 || max_epochs > 100000) return UsageError("train", "--max-epochs must be in [0, 100000]");
+  const std::string kind = vm["model"].as<std::string>();
+  if (kind != "hmm" && kind != "crbm" && kind != "lstm")
+    return UsageError("train", "--model '" + kind + "' is not hmm, crbm or lstm");
+  Result<std::vector<learning::LabelledTrajectory>> episodes = LoadLabelled(vm["data"].as<std::string>());
+  if (!episodes.ok()) {
+    std::cerr << "anchord train: " << episodes.status().message() << "\n";
+    return kExitFailure;
+  }
+  Result<TrainedRun> run = TrainOne(*episodes, kind, *protocol, max_epochs);
+  if (!run.ok()) {
+    std::cerr << "anchord train: " << run.status().message() << "\n";
+    return kExitFailure;
+  }
+  const Status saved = learning::SaveModel(*run->model, ActionClasses(), run->preprocessing, vm["out"].as<std::string>());
+  if (!saved.ok()) {
+    std::cerr << "anchord train: " << saved.message() << "\n";
+    return kExitFailure;
+  }
+  if (vm.count("json")) {
+    nlohmann::ordered_json j = {{"model", kind}, {"signals", learning::SignalsName(protocol->signals)},
+                                {"split", learning::SplitName(protocol->split)}, {"seconds", run->seconds},
+                                {"out", vm["out"].as<std::string>()}};
+    j.update(ScoresJson(run->scores));
+    std::cout << j.dump() << "\n";
+  } else {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s on %s (%s split): %.2f%% per sample, %.2f%% after averaging; fitted in %s\n\n",
+                  kind.c_str(), learning::SignalsName(protocol->signals), learning::SplitName(protocol->split),
+                  100 * run->scores.per_sample_accuracy, 100 * run->scores.averaged_accuracy,
+                  Duration(run->seconds).c_str());
+    std::cout << buf << ConfusionTable(run->scores);
+  }
+  return kExitOk;
+}
+
+int RunLearningEvaluation(const po::variables_map& vm) {
+  if (!vm.count("data")) return UsageError("evaluate", "--data FILE is required (anchord dataset build --out FILE)");
+  auto split_list = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream in(text);
+    for (std::string item; std::getline(in, item, ',');)
+      if (!item.empty()) out.push_back(item);
+    return out;
+  };
+  std::vector<std::string> models = split_list(vm["models"].as<std::string>());
+  for (const std::string& m : models)
+    if (m != "hmm" && m != "crbm" && m != "lstm") return UsageError("evaluate", "--models: '" + m + "' is not hmm, crbm or lstm");
+  std::vector<std::string> signals = split_list(vm["signals"].as<std::string>());
+  if (signals.size() == 1 && signals[0] == "all") signals = {"pos", "vel", "acc", "pos+vel", "pos+vel+acc"};
+  const std::vector<std::string> splits = split_list(vm["splits"].as<std::string>());
+  const int max_epochs = vm["max-epochs"].as<int>();
+  if (max_epochs < 0 || max_epochs > 100000) return UsageError("evaluate", "--max-epochs must be in [0, 100000]");
+  for (const std::string& sig : signals)
+    for (const std::string& sp : splits)
+      if (Result<learning::ProtocolOptions> p = ParseProtocol(sig, sp, vm["seed"].as<std::string>()); !p.ok())
+        return UsageError("evaluate", p.status().message());
+  Result<std::vector<learning::LabelledTrajectory>> episodes = LoadLabelled(vm["data"].as<std::string>());
+  if (!episodes.ok()) {
+    std::cerr << "anchord evaluate: " << episodes.status().message() << "\n";
+    return kExitFailure;
+  }
+  nlohmann::ordered_json json_out = {{"evaluate", "learning"}, {"episodes", episodes->size()}};
+  std::ostringstream md;
+  for (const std::string& sp : splits) {
+    std::map<std::string, std::map<std::string, learning::Scores>> table;  // signals -> model -> scores
+    std::map<std::string, std::map<std::string, double>> seconds;
+    for (const std::string& sig : signals)
+      for (const std::string& m : models) {
+        const learning::ProtocolOptions p = *ParseProtocol(sig, sp, vm["seed"].as<std::string>());
+        Result<TrainedRun> run = TrainOne(*episodes, m, p, max_epochs);
+        if (!run.ok()) {
+          std::cerr << "anchord evaluate: " << m << " " << sig << " " << sp << ": " << run.status().message() << "\n";
+          return kExitFailure;
+        }
+        table[sig][m] = run->scores;
+        seconds[sig][m] = run->seconds;
+      }
+    nlohmann::ordered_json split_json = nlohmann::ordered_json::object();
+    md << "## " << sp << " split\n\nTable 1: per-sample test accuracy (%)\n\n| input |";
+    for (const std::string& m : models) md << " " << m << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < models.size(); ++i) md << "---|";
+    md << "\n";
+    for (const std::string& sig : signals) {
+      md << "| " << sig << " |";
+      for (const std::string& m : models) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, " %.2f |", 100 * table[sig][m].per_sample_accuracy);
+        md << buf;
+        nlohmann::ordered_json cell = ScoresJson(table[sig][m]);
+        cell["seconds"] = seconds[sig][m];
+        split_json[sig][m] = cell;
+      }
+      md << "\n";
+    }
+    const std::string main_signals = table.count("pos+vel") ? "pos+vel" : signals.front();
+    md << "\nFigure 9A: per-sample accuracy (%) against the percent of the action done (" << main_signals << ")\n\n"
+       << "| model | 0-10 | 10-20 | 20-30 | 30-40 | 40-50 | 50-60 | 60-70 | 70-80 | 80-90 | 90-100 |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& m : models) {
+      md << "| " << m << " |";
+      for (double a : table[main_signals][m].accuracy_by_percent) {
+        char buf[16];
+        std::snprintf(buf, sizeof buf, " %.1f |", 100 * a);
+        md << buf;
+      }
+      md << "\n";
+    }
+    for (const std::string& m : models)
+      md << "\nTable 2 (" << m << ", " << main_signals << "): confusion after action averaging\n\n"
+         << ConfusionTable(table[main_signals][m]);
+    md << "\n";
+    json_out[sp] = split_json;
+  }
+  if (vm.count("json")) std::cout << json_out.dump() << "\n";
+  else std::cout << md.str();
+  return kExitOk;
+}
+
+}  // namespace anchoring::cli

@@ -1,0 +1,39 @@
+// Shared by train, evaluate learning and bench learning.
+#ifndef ANCHORING_CLI_SRC_LEARNING_COMMANDS_H_
+#define ANCHORING_CLI_SRC_LEARNING_COMMANDS_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "anchoring/learning/experiment.h"
+#include "anchoring/learning/model.h"
+#include "commands.h"
+
+namespace anchoring::cli {
+
+/// The action classes, in the paper's order; a model's outputs follow it.
+const std::vector<std::string>& ActionClasses();
+
+/// A data set file's episodes, labelled by ActionClasses(), grouped by scenario and seed.
+Result<std::vector<learning::LabelledTrajectory>> LoadLabelled(const std::string& path);
+
+/// "\r<label> [####....] epoch 3/100 loss 0.41 val 0.87 ETA <= 2m10s" on stderr.
+std::function<void(const learning::EpochReport&)> ProgressBar(const std::string& label);
+
+struct TrainedRun {
+  std::unique_ptr<learning::ActionModel> model;
+  learning::Preprocessing preprocessing;
+  learning::Scores scores;  // on the test part
+  double seconds = 0;       // fitting only
+};
+/// Prepare, fit (max_epochs 0: the model's default), score on the test part.
+Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& episodes, const std::string& kind,
+                            const learning::ProtocolOptions& protocol, int max_epochs);
+
+int RunLearningEvaluation(const po::variables_map& flags);
+
+}  // namespace anchoring::cli
+
+#endif  // ANCHORING_CLI_SRC_LEARNING_COMMANDS_H_

@@ -1,0 +1,94 @@
+// Model files (learning/model.h): every kind survives a save and load with
+// identical predictions; malformed files are refused with a reason.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "anchoring/learning/model.h"
+
+namespace anchoring::learning {
+namespace {
+
+// A fresh directory under the system's temporary one, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    path_ = std::filesystem::temp_directory_path() /
+            ("anchord-model-test-" + std::to_string(std::random_device{}()) + "-" +
+             std::to_string(reinterpret_cast<std::uintptr_t>(this)));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Two classes: a slow and a fast sine in 2 dimensions.
+std::vector<Sequence> Toy(int n, std::uint64_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0.0f, 0.1f);
+  std::vector<Sequence> out;
+  for (int i = 0; i < n; ++i) {
+    Sequence s;
+    s.label = i % 2;
+    s.x.resize(30, 2);
+    for (int t = 0; t < 30; ++t) {
+      const float w = s.label ? 1.2f : 0.3f;
+      s.x(t, 0) = std::sin(w * t) + noise(rng);
+      s.x(t, 1) = std::cos(w * t) + noise(rng);
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+class ModelFileTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ModelFileTest, SavedAndLoadedModelPredictsIdentically) {
+  Result<std::unique_ptr<ActionModel>> model = MakeModel(GetParam());
+  ASSERT_TRUE(model.ok()) << model.status();
+  FitOptions fit;
+  fit.max_epochs = 3;
+  ASSERT_TRUE((*model)->Fit(Toy(8, 1), Toy(4, 2), 2, fit).ok());
+  Preprocessing p;
+  p.signals = Signals::kPos;
+  p.mean = Eigen::VectorXf::Constant(2, 0.5f);
+  p.stddev = Eigen::VectorXf::Constant(2, 2.0f);
+  TempDir dir;
+  const std::filesystem::path path = dir.path() / "model.json";
+  ASSERT_TRUE(SaveModel(**model, {"slow", "fast"}, p, path).ok());
+  Result<LoadedModel> loaded = LoadModel(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->model->kind(), GetParam());
+  EXPECT_EQ(loaded->classes, (std::vector<std::string>{"slow", "fast"}));
+  EXPECT_EQ(loaded->preprocessing.signals, Signals::kPos);
+  EXPECT_EQ(loaded->preprocessing.stddev, p.stddev);
+  const Eigen::MatrixXf x = Toy(1, 9)[0].x;
+  const Eigen::MatrixXf a = (*model)->Predict(x), b = loaded->model->Predict(x);
+  ASSERT_EQ(a.rows(), 30);
+  EXPECT_EQ(a, b);
+}
+
+INSTANTIATE_TEST_SUITE_P(Kinds, ModelFileTest, ::testing::Values("hmm", "crbm", "lstm"));
+
+TEST(ModelFileTest, RefusesMissingMalformedAndForeignFiles) {
+  TempDir dir;
+  EXPECT_EQ(LoadModel(dir.path() / "none.json").status().code(), StatusCode::kNotFound);
+  const std::filesystem::path path = dir.path() / "m.json";
+  auto write = [&](const std::string& text) { std::ofstream(path) << text; };
+  write("{not json");
+  EXPECT_EQ(LoadModel(path).status().code(), StatusCode::kDataLoss);
+  write(R"({"format": "something-else", "version": 1})");
+  EXPECT_EQ(LoadModel(path).status().message(),
+            "model: " + path.string() + ": not an anchord action model (format)");
+  write(R"({"format": "anchord-action-model", "version": 2})");
+  EXPECT_EQ(LoadModel(path).status().message(), "model: " + path.string() + ": unsupported version (expected 1)");
+  EXPECT_EQ(MakeModel("svm").status().message(), "model: unknown kind 'svm' (expected hmm, crbm or lstm)");
+}
+
+}  // namespace
+}  // namespace anchoring::learning

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <utility>
 
 namespace anchoring::perception {
 namespace {
@@ -85,6 +87,54 @@ TEST(TrackerPoolTest, FollowsAMovingObject) {
   EXPECT_NEAR(s.position.y(), 0.0f, kFollowTolerance);
   EXPECT_NEAR(s.position.z(), 1.0f, kFollowTolerance);
   EXPECT_GT(s.support, 0.8f);
+}
+
+// A bar 20 x 3 cm at 1 m, red on its left half and blue on its right, turned
+// by `angle` about its centre in the image plane, before the grey wall.
+Frame RenderBar(const Eigen::Vector2f& center, float angle) {
+  const Intrinsics k;
+  const int w = 640, h = 480;
+  const float z = 1.0f, c = std::cos(angle), s = std::sin(angle);
+  std::vector<float> depth(w * h, 1.2f);
+  std::vector<Rgb8> colors(w * h, Rgb8{120, 120, 120});
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float x = (u - k.cx) * z / k.fx - center.x(), y = (v - k.cy) * z / k.fy - center.y();
+      const float along = c * x + s * y, across = -s * x + c * y;
+      if (std::abs(along) > 0.10f || std::abs(across) > 0.015f) continue;
+      depth[v * w + u] = z;
+      colors[v * w + u] = along < 0 ? kRed : kBlue;
+    }
+  return Frame::FromDepth(w, h, k, depth, colors);
+}
+
+// Issue 4, 2026-12-14: a bar turned a quarter turn in 1 s (3 degrees a frame)
+// while it moves is followed, turn and all, by the 6-DOF filter: its footprint
+// stays on the bar. A translation-only filter keeps only the bar's middle.
+TEST(TrackerPoolTest, FollowsATurningObject) {
+  auto run = [](bool track_rotation) {
+    TrackerOptions options;
+    options.track_rotation = track_rotation;
+    TrackerPool pool(options);
+    const Frame first = RenderBar({-0.05f, 0.0f}, 0.0f);
+    const TrackId id = pool.Seed(first, PixelsAt(first, 1.0f));
+    Frame last = first;
+    for (int i = 1; i <= 30; ++i) {
+      last = RenderBar({-0.05f + 0.003f * i, 0.0f}, 0.0523599f * i);
+      pool.Update(last);
+    }
+    EXPECT_EQ(pool.size(), 1u);
+    return std::make_pair(pool.tracks()[0], pool.Footprint(id, last).size());
+  };
+  const auto [turning, turning_footprint] = run(true);
+  EXPECT_NEAR(turning.rotation_rad, 1.5708f, 0.2f);
+  EXPECT_NEAR(turning.position.x(), 0.04f, kFollowTolerance);
+  EXPECT_NEAR(turning.position.y(), 0.0f, kFollowTolerance);
+  EXPECT_GT(turning.support, 0.8f);
+  const auto [sliding, sliding_footprint] = run(false);
+  EXPECT_FLOAT_EQ(sliding.rotation_rad, 0.0f);
+  EXPECT_GT(turning_footprint, 2 * sliding_footprint)
+      << turning.rotation_rad << " rad; footprints " << turning_footprint << " vs " << sliding_footprint;
 }
 
 // A hand-like occluder in front of the object for 0.5 s neither loses the

@@ -235,7 +235,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     times_.segmentation = seg.times;
   };
   double classify_ms = 0;
-  auto ClassifyOne = [&](const Percept& percept, const ClusterAppearance& a) -> std::vector<CategoryScore> {
+  auto classify_percept = [&](const Percept& percept, const ClusterAppearance& a) -> std::vector<CategoryScore> {
     if (!classifier_) return {};
     const auto tc = Clock::now();
     ClassifierInput input{CropView{a.width, a.height, a.crop.data()}, &percept, &a.histogram};
@@ -243,7 +243,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     classify_ms += Ms(tc, Clock::now());
     return scores.ok() ? std::move(scores).value() : std::vector<CategoryScore>{};
   };
-  auto classify = [&](std::size_t cluster) { return ClassifyOne(described[cluster], appearances[cluster]); };
+  auto classify = [&](std::size_t cluster) { return classify_percept(described[cluster], appearances[cluster]); };
 
   if (!options_.track) {
     describe();
@@ -318,7 +318,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
         one.clusters = {whole};
         const std::vector<Percept> whole_percept = Describe(frame, one);
         const ClusterAppearance a = DescribeAppearance(frame, whole, whole_percept[0].image_box);
-        std::vector<CategoryScore> whole_categories = ClassifyOne(whole_percept[0], a);
+        std::vector<CategoryScore> whole_categories = classify_percept(whole_percept[0], a);
         const float part_best =
             std::max(part_categories[i].front().probability, part_categories[j].front().probability);
         if (whole_categories.empty() || whole_categories.front().category != part_categories[i].front().category ||

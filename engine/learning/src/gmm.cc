@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "json_rows.h"
+
 namespace anchoring::learning {
 
 namespace {
@@ -97,15 +99,6 @@ Status ReadMatrix(const nlohmann::json& j, const std::string& member, Eigen::Ind
   return OkStatus();
 }
 
-nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    out.push_back(std::move(row));
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -293,8 +286,8 @@ std::string GaussianMixture::Serialize() const {
   ANCHORING_THROW_UNLESS(components() > 0, components());
   nlohmann::json j;
   j["weights"] = std::vector<double>(weights_.data(), weights_.data() + weights_.size());
-  j["means"] = MatrixJson(means_);
-  j["variances"] = MatrixJson(variances_);
+  j["means"] = RowsJson(means_);
+  j["variances"] = RowsJson(variances_);
   return j.dump();
 }
 

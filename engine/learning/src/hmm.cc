@@ -8,6 +8,8 @@
 #include <random>
 #include <utility>
 
+#include "json_rows.h"
+
 namespace anchoring::learning {
 
 namespace {
@@ -269,15 +271,6 @@ Status ReadStochastic(const nlohmann::json& j, const std::string& member, Eigen:
   return OkStatus();
 }
 
-nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    out.push_back(std::move(row));
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -452,8 +445,8 @@ std::string HmmModel::Serialize() const {
   j["components"] = components();
   j["gmm"] = nlohmann::json::parse(gmm_.Serialize());
   j["initial"] = std::vector<double>(hmm_.initial.data(), hmm_.initial.data() + hmm_.initial.size());
-  j["transition"] = MatrixJson(hmm_.transition);
-  j["emission"] = MatrixJson(hmm_.emission);
+  j["transition"] = RowsJson(hmm_.transition);
+  j["emission"] = RowsJson(hmm_.emission);
   nlohmann::json scored = nlohmann::json::array();
   for (const HmmCandidate& c : candidates_)
     scored.push_back({{"components", c.components},

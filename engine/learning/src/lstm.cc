@@ -34,6 +34,8 @@
 #include <random>
 #include <utility>
 
+#include "json_rows.h"
+
 namespace anchoring::learning {
 
 namespace {
@@ -410,15 +412,6 @@ double Accuracy(const LstmParameters<float>& params, const std::vector<Sequence>
 
 // ------------------------------------------------------------------- JSON
 
-nlohmann::json MatrixJson(const Mat<float>& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
 
 nlohmann::json VectorJson(const Vec<float>& v) { return std::vector<float>(v.data(), v.data() + v.size()); }
 
@@ -628,10 +621,10 @@ std::string LstmModel::Serialize() const {
   j["input_width"] = parameters_.input_width();
   j["classes"] = parameters_.classes();
   j["gates"] = kGateOrder;
-  j["w_x"] = MatrixJson(parameters_.w_x);
-  j["w_h"] = MatrixJson(parameters_.w_h);
+  j["w_x"] = RowsJson(parameters_.w_x);
+  j["w_h"] = RowsJson(parameters_.w_h);
   j["b"] = VectorJson(parameters_.b);
-  j["w_z"] = MatrixJson(parameters_.w_z);
+  j["w_z"] = RowsJson(parameters_.w_z);
   j["b_z"] = VectorJson(parameters_.b_z);
   return j.dump();
 }

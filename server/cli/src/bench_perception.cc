@@ -72,7 +72,7 @@ int RunPerceptionBench(const po::variables_map& vm) {
 
   perception::PerceiverOptions options;
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier = pipeline::LoadOrTrainBuiltinClassifier(
-      std::filesystem::path(DefaultDataDir()) / "models" / "builtin_classifier-v1.json", options.segmenter);
+      BuiltinClassifierPath(DefaultDataDir()), options.segmenter);
   if (!classifier.ok()) {
     std::cerr << "anchord bench: " << classifier.status().message() << "\n";
     return kExitFailure;

@@ -117,4 +117,8 @@ std::string DefaultDataDir() {
   return "/var/lib/anchord";
 }
 
+std::filesystem::path BuiltinClassifierPath(const std::string& data_dir) {
+  return std::filesystem::path(data_dir) / "models" / "builtin_classifier-v1.json";
+}
+
 }  // namespace anchoring::cli

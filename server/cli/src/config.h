@@ -9,6 +9,7 @@
 
 #include <boost/program_options.hpp>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ Result<std::uint64_t> ParseSeed(const std::string& text);
 /// The default data directory: $ANCHORD_DATA_DIR, else $XDG_DATA_HOME/anchord,
 /// else ~/.local/share/anchord.
 std::string DefaultDataDir();
+
+/// Where the built-in classifier's model is cached under a data directory.
+std::filesystem::path BuiltinClassifierPath(const std::string& data_dir);
 
 }  // namespace anchoring::cli
 

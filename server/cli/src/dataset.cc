@@ -42,7 +42,7 @@ int RunDataset(const po::variables_map& vm) {
   if (!seed.ok()) return UsageError("dataset", seed.status().message());
   options.first_seed = *seed;
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier = pipeline::LoadOrTrainBuiltinClassifier(
-      std::filesystem::path(DefaultDataDir()) / "models" / "builtin_classifier-v1.json", options.perceiver.segmenter);
+      BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
   if (!classifier.ok()) {
     std::cerr << "anchord dataset: " << classifier.status().message() << "\n";
     return kExitFailure;

@@ -196,7 +196,7 @@ int RunEvaluate(const po::variables_map& vm) {
   const std::string classifier = vm["classifier"].as<std::string>();
   if (classifier == "builtin") {
     Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
-        std::filesystem::path(DefaultDataDir()) / "models" / "builtin_classifier-v1.json", options.perceiver.segmenter);
+        BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
     if (!builtin.ok()) {
       std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
       return kExitFailure;

@@ -184,7 +184,7 @@ int RunServe(const po::variables_map& vm) {
   engine_options.db_path = config.db;
   engine_options.perceiver.track = config.track;
   if (config.classifier == "builtin") {
-    const std::filesystem::path model = std::filesystem::path(config.data_dir) / "models" / "builtin_classifier-v1.json";
+    const std::filesystem::path model = BuiltinClassifierPath(config.data_dir);
     const perception::SegmenterOptions segmenter = engine_options.perceiver.segmenter;
     engine_options.make_classifier = [model, segmenter]() -> Result<std::shared_ptr<const perception::Classifier>> {
       ANCHORING_ASSIGN_OR_RETURN(auto classifier, pipeline::LoadOrTrainBuiltinClassifier(model, segmenter));

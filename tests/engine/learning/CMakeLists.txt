@@ -3,3 +3,4 @@ anchoring_add_test(learning_gmm_hmm_test SRCS gmm_hmm_test.cc DEPS anchoring::le
 anchoring_add_test(learning_crbm_test SRCS crbm_test.cc DEPS anchoring::learning LABEL unit)
 anchoring_add_test(learning_lstm_test SRCS lstm_test.cc DEPS anchoring::learning LABEL unit)
 anchoring_add_test(learning_model_test SRCS model_test.cc DEPS anchoring::learning LABEL unit)
+anchoring_add_test(learning_recognizer_test SRCS recognizer_test.cc DEPS anchoring::learning LABEL unit)

@@ -26,6 +26,8 @@ nlohmann::json HealthJson(const pipeline::EngineStatus& s, const std::string& ve
   body["perception_ms"] = Round(s.perception_ms, 100);
   body["anchoring_ms"] = Round(s.anchoring_ms, 1000);
   body["history"] = !s.db_path.empty();
+  body["action_model"] = pipeline::ActionModelStateName(s.action_model);
+  body["live_actions"] = s.live_actions;
   if (!s.source_error.empty()) body["source_error"] = s.source_error;
   return body;
 }
@@ -124,6 +126,36 @@ nlohmann::json EventJson(const history::EventRecord& r) {
           {"kind", anchors::EventKindName(r.event.kind)},
           {"anchor_id", r.event.anchor_id.value()},
           {"details", std::move(details)}};
+}
+
+nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& r) {
+  auto probabilities = [](const std::vector<std::pair<std::string, double>>& p) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [name, value] : p) out[name] = Round(value, 10000);
+    return out;
+  };
+  return {{"action_id", r.action_id},
+          {"anchors", {r.a.value(), r.b.value()}},
+          {"action", r.action.empty() ? nlohmann::json() : nlohmann::json(r.action)},
+          {"probability", Round(r.probability, 10000)},
+          {"start", ToSeconds(r.start)},
+          {"last", ToSeconds(r.last)},
+          {"end", r.end ? nlohmann::json(ToSeconds(*r.end)) : nlohmann::json()},
+          {"samples", r.samples},
+          {"mean", probabilities(r.mean)},
+          {"current", probabilities(r.current)}};
+}
+
+nlohmann::json ActionsJson(const pipeline::ActionsSnapshot& s) {
+  nlohmann::json model = {{"state", pipeline::ActionModelStateName(s.model_state)},
+                          {"kind", s.model_kind.empty() ? nlohmann::json() : nlohmann::json(s.model_kind)},
+                          {"classes", s.classes}};
+  if (!s.model_error.empty()) model["error"] = s.model_error;
+  nlohmann::json live = nlohmann::json::array(), finished = nlohmann::json::array();
+  for (const pipeline::RecognizedAction& r : s.live) live.push_back(RecognizedActionJson(r));
+  for (auto it = s.finished.rbegin(); it != s.finished.rend(); ++it) finished.push_back(RecognizedActionJson(*it));
+  return {{"model", std::move(model)}, {"table_frame", s.table_frame}, {"live", std::move(live)},
+          {"finished", std::move(finished)}};
 }
 
 }  // namespace anchoring::server

@@ -11,6 +11,7 @@ void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptio
   router.Add("GET", "/api/v1/anchors/{anchor_id}/history",
              [&engine](const ApiRequest& r) { return GetAnchorHistory(r, engine); });
   router.Add("GET", "/api/v1/events", [&engine](const ApiRequest& r) { return ListEvents(r, engine); });
+  router.Add("GET", "/api/v1/actions", [&engine](const ApiRequest& r) { return ListActions(r, engine); });
 }
 
 }  // namespace anchoring::server

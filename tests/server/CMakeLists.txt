@@ -1,2 +1,3 @@
 anchoring_add_test(server_api_health_test SRCS api_health_test.cc DEPS anchoring::server anchoring::client LABEL api)
 anchoring_add_test(server_api_anchors_test SRCS api_anchors_test.cc DEPS anchoring::server anchoring::client LABEL api)
+anchoring_add_test(server_api_actions_test SRCS api_actions_test.cc DEPS anchoring::server anchoring::client LABEL api)

@@ -92,7 +92,9 @@ TEST_F(ApiTest, HealthReportsFramesReceived) {
                         {"frame_height", 480},
                         {"percepts", 0},
                         {"anchors", 0},
-                        {"history", false}}));
+                        {"history", false},
+                        {"action_model", "none"},
+                        {"live_actions", 0}}));
 }
 
 TEST_F(ApiTest, UnknownRouteIs404InTheErrorShape) {

@@ -11,7 +11,7 @@ dir=$(mktemp -d); log="$dir/anchord.log"; db="$dir/anchord.db"
 trap 'kill -9 $PID 2>/dev/null; rm -rf "$dir"' EXIT
 
 # Real-time playback: sample times are wall times, so the kill time can be compared with them.
-start_daemon "$log" --source "detections:$take" --loop --db "$db" --data-dir "$dir" --classifier none
+start_daemon "$log" --source "detections:$take" --loop --db "$db" --data-dir "$dir" --classifier none --actions none
 sleep 3
 [ "$(json_get "http://127.0.0.1:$PORT/api/v1/health" anchors)" -ge 3 ] || fail "no anchors after 3 s"
 kill -9 "$PID"
@@ -29,7 +29,7 @@ samples=$(sqlite3 "$db" "SELECT COUNT(*) FROM positions;")
 bowls=$(sqlite3 "$db" "SELECT COUNT(*) FROM anchors WHERE category = 'bowl';")
 
 # The restarted daemon continues: the same bowl anchor, more samples.
-start_daemon "$log.2" --source "detections:$take" --loop --db "$db" --data-dir "$dir" --classifier none
+start_daemon "$log.2" --source "detections:$take" --loop --db "$db" --data-dir "$dir" --classifier none --actions none
 sleep 2
 anchors=$(curl -sf "http://127.0.0.1:$PORT/api/v1/anchors" | jq -r '[.anchors[].anchor_id] | sort | join(",")')
 echo "after restart: $anchors"

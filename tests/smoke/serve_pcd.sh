@@ -6,7 +6,7 @@ ANCHORD=$1; DATA=$2
 [ -d "$DATA/pcd/grabber_sequence" ] || skip "shared data absent: $DATA/pcd/grabber_sequence"
 log=$(mktemp); trap 'rm -f "$log"; kill -9 $PID 2>/dev/null' EXIT
 
-start_daemon "$log" --source "pcd:$DATA/pcd/grabber_sequence" --data-dir "$(mktemp -d)" --classifier none
+start_daemon "$log" --source "pcd:$DATA/pcd/grabber_sequence" --data-dir "$(mktemp -d)" --classifier none --actions none
 url="http://127.0.0.1:$PORT/api/v1/health"
 for _ in $(seq 50); do
   [ "$(json_get "$url" source_state)" = ended ] && break

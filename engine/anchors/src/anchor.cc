@@ -17,8 +17,27 @@ const char* EventKindName(EventKind kind) {
     case EventKind::kDelete: return "delete";
     case EventKind::kMerge: return "merge";
     case EventKind::kRelabel: return "relabel";
+    case EventKind::kAction: return "action";
   }
   return "unknown";
+}
+
+namespace {
+constexpr EventKind kEventKinds[] = {EventKind::kAcquire, EventKind::kReacquire, EventKind::kTrack,
+                                     EventKind::kLost,    EventKind::kDelete,    EventKind::kMerge,
+                                     EventKind::kRelabel, EventKind::kAction};
+}  // namespace
+
+std::optional<EventKind> ParseEventKind(const std::string& name) {
+  for (EventKind kind : kEventKinds)
+    if (name == EventKindName(kind)) return kind;
+  return std::nullopt;
+}
+
+std::string EventKindNames() {
+  std::string out;
+  for (EventKind kind : kEventKinds) out += (out.empty() ? "" : ", ") + std::string(EventKindName(kind));
+  return out;
 }
 
 Eigen::Vector3f Anchor::last_position() const {

@@ -505,16 +505,11 @@ Result<std::vector<EventRecord>> Store::Events(const EventQuery& q) const {
   s.Bind(5, static_cast<std::int64_t>(q.limit));
   std::vector<EventRecord> out;
   Status status;
-  static const std::map<std::string, EventKind> kKinds = {
-      {"acquire", EventKind::kAcquire}, {"reacquire", EventKind::kReacquire}, {"track", EventKind::kTrack},
-      {"lost", EventKind::kLost},       {"delete", EventKind::kDelete},       {"merge", EventKind::kMerge},
-      {"relabel", EventKind::kRelabel}};
   while (s.Step(&status)) {
     EventRecord r;
     r.event_id = s.Int(0);
     r.event.stamp = FromMicros(s.Int(1));
-    const auto kind = kKinds.find(s.Text(2));
-    r.event.kind = kind == kKinds.end() ? EventKind::kAcquire : kind->second;
+    r.event.kind = anchors::ParseEventKind(s.Text(2)).value_or(EventKind::kAcquire);
     r.event.anchor_id = AnchorId(s.Text(3));
     const nlohmann::json details = nlohmann::json::parse(s.Text(4), nullptr, false);
     if (details.is_object())

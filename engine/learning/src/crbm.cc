@@ -588,6 +588,7 @@ Status CrbmModel::Fit(const std::vector<Sequence>& train, const std::vector<Sequ
   Eigen::MatrixXf best_u = u;
   Eigen::VectorXf best_d = d;
   for (int epoch = 1; epoch <= max_epochs; ++epoch) {
+    if (fit.stop.stop_requested()) return CancelledError("crbm: fitting stopped");
     const float rate = o.learning_rate * std::pow(o.learning_rate_decay, static_cast<float>(epoch - 1));
     const float momentum = epoch > o.momentum_delay_epochs ? o.momentum : 0.0f;
     random.Shuffle(shuffled);

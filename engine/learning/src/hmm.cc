@@ -361,6 +361,7 @@ Status HmmModel::Fit(const std::vector<Sequence>& train, const std::vector<Seque
   DiscreteHmm best_hmm;
   std::vector<HmmCandidate> scored;
   for (std::size_t ci = 0; ci < candidates.size(); ++ci) {
+    if (fit.stop.stop_requested()) return CancelledError("hmm: fitting stopped");
     const int k = candidates[ci];
     const int base = static_cast<int>(ci) * block;
     const double shown = std::max(best_accuracy, 0.0);

@@ -522,6 +522,7 @@ Status LstmModel::Fit(const std::vector<Sequence>& train, const std::vector<Sequ
 
   int since_best = 0;
   for (int epoch = 1; epoch <= options.max_epochs; ++epoch) {
+    if (options.stop.stop_requested()) return CancelledError("lstm: fitting stopped");
     random.Shuffle(order);
     for (std::size_t begin = 0; begin < order.size(); begin += window) {
       const auto end = order.begin() + static_cast<std::ptrdiff_t>(std::min(order.size(), begin + window));

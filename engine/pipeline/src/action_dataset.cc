@@ -1,6 +1,8 @@
 #include "anchoring/pipeline/action_dataset.h"
 
+#include <algorithm>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -24,111 +26,152 @@ struct Recorded {
   std::map<int, std::map<std::string, int>> nearest_outside;     // the same, before and after the action
 };
 
+// One scenario through perception and anchoring: its episode, or nullopt
+// when its two objects did not get two anchors.
+Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& options, const std::string& name,
+                                                   std::uint64_t seed) {
+  AnchoringEvaluationOptions scoring;
+  scoring.match_distance_m = options.match_distance_m;
+  scoring.perceiver = options.perceiver;
+  Result<sim::Scenario> scenario = sim::Scenario::Make(name, seed);
+  if (!scenario.ok()) return scenario.status();
+  sim::Renderer renderer;
+  perception::Perceiver perceiver(options.perceiver, options.classifier);
+  anchors::Anchorer anchorer(options.anchorer);
+  const sim::TimeWindow window = scenario->action_window();
+  const std::vector<int> interest = scenario->objects_of_interest();
+  Recorded rec;
+  std::map<std::string, Eigen::Vector3f> last;  // held positions
+  perception::TableFrame table;                 // the last estimated table
+  bool have_table = false;
+  const int frames = scenario->FrameCount(options.fps);
+  for (int k = 0; k < frames; ++k) {
+    if (options.stop.stop_requested()) return CancelledError("dataset: stopped");
+    const double t = k / options.fps;
+    const Frame frame = sim::RenderScenarioFrame(*scenario, k, options.fps, renderer);
+    Result<PerceptSet> percepts = perceiver.Perceive(frame);
+    PerceptSet input;
+    if (percepts.ok()) input = std::move(percepts).value();
+    input.frame_sequence = frame.sequence;
+    input.stamp = frame.stamp;
+    if (input.table_plane) {
+      table = perception::TableFrame::FromPlane(*input.table_plane);
+      have_table = true;
+    }
+    const anchors::AnchorDelta delta = anchorer.Update(input);
+    const bool in_action = window.Contains(t);
+    const EvaluationFrame ev = MakeEvaluationFrame(frame, delta, scoring);
+    for (const AnchorObservation& h : ev.anchors) {
+      if (!have_table) continue;
+      const Eigen::Vector3f d = h.position - table.origin;
+      last[h.anchor_id.value()] = Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
+    }
+    for (const TruthObservation& o : ev.truth) {
+      if (std::find(interest.begin(), interest.end(), o.object_id) == interest.end()) continue;
+      const AnchorObservation* best = nullptr;
+      float best_d = static_cast<float>(options.match_distance_m);
+      for (const AnchorObservation& h : ev.anchors) {
+        if (h.named_occluder) continue;
+        const float dist = (h.position - o.position).norm();
+        if (dist <= best_d) best_d = dist, best = &h;
+      }
+      if (best) ++(in_action ? rec.nearest : rec.nearest_outside)[o.object_id][best->anchor_id.value()];
+    }
+    if (!in_action) continue;
+    rec.t.push_back(t);
+    rec.positions.push_back(last);
+  }
+  // The anchor of each object of interest: the one most often nearest it
+  // during the action, else (no anchor lay on it then: it was merged with
+  // the other object, or hidden) before or after it; the two distinct.
+  std::vector<std::string> chosen;
+  for (int id : interest) {
+    std::string pick;
+    for (const auto* counts : {&rec.nearest[id], &rec.nearest_outside[id]}) {
+      int most = 0;
+      for (const auto& [anchor, n] : *counts)
+        if (n > most && std::find(chosen.begin(), chosen.end(), anchor) == chosen.end()) most = n, pick = anchor;
+      if (!pick.empty()) break;
+    }
+    if (!pick.empty()) chosen.push_back(pick);
+  }
+  bool kept = chosen.size() == 2 && !rec.t.empty();
+  if (kept) {
+    ActionEpisode e;
+    e.scenario = name;
+    e.seed = seed;
+    e.action = scenario->action();
+    e.anchor_a = chosen[0];
+    e.anchor_b = chosen[1];
+    // Frames before an anchor's first position take that first position.
+    std::optional<Eigen::Vector3f> first_a, first_b;
+    for (const auto& p : rec.positions) {
+      if (!first_a && p.count(e.anchor_a)) first_a = p.at(e.anchor_a);
+      if (!first_b && p.count(e.anchor_b)) first_b = p.at(e.anchor_b);
+    }
+    kept = first_a && first_b;
+    for (std::size_t k = 0; kept && k < rec.t.size(); ++k) {
+      const auto& p = rec.positions[k];
+      e.trajectory.t.push_back(rec.t[k]);
+      e.trajectory.a.push_back(p.count(e.anchor_a) ? p.at(e.anchor_a) : *first_a);
+      e.trajectory.b.push_back(p.count(e.anchor_b) ? p.at(e.anchor_b) : *first_b);
+    }
+    if (kept) return std::optional<ActionEpisode>(std::move(e));
+  }
+  return std::optional<ActionEpisode>();
+}
+
 }  // namespace
 
+const std::vector<std::string>& ActionClasses() {
+  static const std::vector<std::string> kClasses = {"pour", "put", "stir", "grate", "slice"};
+  return kClasses;
+}
+
+Result<std::vector<learning::LabelledTrajectory>> Labelled(const std::vector<ActionEpisode>& episodes) {
+  std::vector<learning::LabelledTrajectory> out;
+  const std::vector<std::string>& classes = ActionClasses();
+  for (const ActionEpisode& e : episodes) {
+    const auto it = std::find(classes.begin(), classes.end(), e.action);
+    if (it == classes.end()) return DataLossError("unknown action '" + e.action + "'");
+    out.push_back({e.trajectory, static_cast<int>(it - classes.begin()), e.scenario + "-" + std::to_string(e.seed)});
+  }
+  if (out.empty()) return DataLossError("no episodes");
+  return out;
+}
+
 Result<std::vector<ActionEpisode>> BuildActionDataset(const ActionDatasetOptions& options) {
-  ANCHORING_THROW_UNLESS(options.fps > 0 && options.match_distance_m > 0, options.fps, options.match_distance_m);
+  ANCHORING_THROW_UNLESS(options.fps > 0 && options.match_distance_m > 0 && options.threads >= 1, options.fps,
+                         options.match_distance_m, options.threads);
   int total = 0;
   for (const auto& [name, n] : options.counts) {
     if (n < 0) return InvalidArgumentError("dataset: count for '" + name + "' is negative");
     total += n * options.max_attempts_per_episode;
   }
-  AnchoringEvaluationOptions scoring;
-  scoring.match_distance_m = options.match_distance_m;
-  scoring.perceiver = options.perceiver;
   std::vector<ActionEpisode> episodes;
-  sim::Renderer renderer;
   int index = 0;
   for (const auto& [name, count] : options.counts) {
     int kept_of_action = 0;
     const int attempts = count > 0 ? options.max_attempts_per_episode * count : 0;
-    for (int i = 0; i < attempts && kept_of_action < count; ++i, ++index) {
-      const std::uint64_t seed = options.first_seed + static_cast<std::uint64_t>(i);
-      Result<sim::Scenario> scenario = sim::Scenario::Make(name, seed);
-      if (!scenario.ok()) return scenario.status();
-      perception::Perceiver perceiver(options.perceiver, options.classifier);
-      anchors::Anchorer anchorer(options.anchorer);
-      const sim::TimeWindow window = scenario->action_window();
-      const std::vector<int> interest = scenario->objects_of_interest();
-      Recorded rec;
-      std::map<std::string, Eigen::Vector3f> last;  // held positions
-      perception::TableFrame table;                 // the last estimated table
-      bool have_table = false;
-      const int frames = scenario->FrameCount(options.fps);
-      for (int k = 0; k < frames; ++k) {
-        const double t = k / options.fps;
-        const Frame frame = sim::RenderScenarioFrame(*scenario, k, options.fps, renderer);
-        Result<PerceptSet> percepts = perceiver.Perceive(frame);
-        PerceptSet input;
-        if (percepts.ok()) input = std::move(percepts).value();
-        input.frame_sequence = frame.sequence;
-        input.stamp = frame.stamp;
-        if (input.table_plane) {
-          table = perception::TableFrame::FromPlane(*input.table_plane);
-          have_table = true;
-        }
-        const anchors::AnchorDelta delta = anchorer.Update(input);
-        const bool in_action = window.Contains(t);
-        const EvaluationFrame ev = MakeEvaluationFrame(frame, delta, scoring);
-        for (const AnchorObservation& h : ev.anchors) {
-          if (!have_table) continue;
-          const Eigen::Vector3f d = h.position - table.origin;
-          last[h.anchor_id.value()] = Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
-        }
-        for (const TruthObservation& o : ev.truth) {
-          if (std::find(interest.begin(), interest.end(), o.object_id) == interest.end()) continue;
-          const AnchorObservation* best = nullptr;
-          float best_d = static_cast<float>(options.match_distance_m);
-          for (const AnchorObservation& h : ev.anchors) {
-            if (h.named_occluder) continue;
-            const float dist = (h.position - o.position).norm();
-            if (dist <= best_d) best_d = dist, best = &h;
-          }
-          if (best) ++(in_action ? rec.nearest : rec.nearest_outside)[o.object_id][best->anchor_id.value()];
-        }
-        if (!in_action) continue;
-        rec.t.push_back(t);
-        rec.positions.push_back(last);
+    // Seeds in batches of `threads`, one scenario per thread; the results are
+    // taken in seed order and stop at `count`, so that the data set is the
+    // same for any number of threads.
+    for (int i = 0; i < attempts && kept_of_action < count;) {
+      const int batch = std::min({options.threads, attempts - i, count - kept_of_action});
+      std::vector<std::future<Result<std::optional<ActionEpisode>>>> running;
+      for (int b = 0; b < batch; ++b)
+        running.push_back(std::async(std::launch::async, RecordEpisode, std::cref(options), std::cref(name),
+                                     options.first_seed + static_cast<std::uint64_t>(i + b)));
+      std::vector<Result<std::optional<ActionEpisode>>> results;
+      for (auto& r : running) results.push_back(r.get());
+      for (int b = 0; b < batch && kept_of_action < count; ++b, ++i, ++index) {
+        if (!results[b].ok()) return results[b].status();
+        const bool kept = results[b]->has_value();
+        if (kept) episodes.push_back(std::move(**results[b]));
+        kept_of_action += kept;
+        if (options.on_scenario)
+          options.on_scenario(index, total, name, options.first_seed + static_cast<std::uint64_t>(i), kept);
       }
-      // The anchor of each object of interest: the one most often nearest it
-      // during the action, else (no anchor lay on it then: it was merged with
-      // the other object, or hidden) before or after it; the two distinct.
-      std::vector<std::string> chosen;
-      for (int id : interest) {
-        std::string pick;
-        for (const auto* counts : {&rec.nearest[id], &rec.nearest_outside[id]}) {
-          int most = 0;
-          for (const auto& [anchor, n] : *counts)
-            if (n > most && std::find(chosen.begin(), chosen.end(), anchor) == chosen.end()) most = n, pick = anchor;
-          if (!pick.empty()) break;
-        }
-        if (!pick.empty()) chosen.push_back(pick);
-      }
-      bool kept = chosen.size() == 2 && !rec.t.empty();
-      if (kept) {
-        ActionEpisode e;
-        e.scenario = name;
-        e.seed = seed;
-        e.action = scenario->action();
-        e.anchor_a = chosen[0];
-        e.anchor_b = chosen[1];
-        // Frames before an anchor's first position take that first position.
-        std::optional<Eigen::Vector3f> first_a, first_b;
-        for (const auto& p : rec.positions) {
-          if (!first_a && p.count(e.anchor_a)) first_a = p.at(e.anchor_a);
-          if (!first_b && p.count(e.anchor_b)) first_b = p.at(e.anchor_b);
-        }
-        kept = first_a && first_b;
-        for (std::size_t k = 0; kept && k < rec.t.size(); ++k) {
-          const auto& p = rec.positions[k];
-          e.trajectory.t.push_back(rec.t[k]);
-          e.trajectory.a.push_back(p.count(e.anchor_a) ? p.at(e.anchor_a) : *first_a);
-          e.trajectory.b.push_back(p.count(e.anchor_b) ? p.at(e.anchor_b) : *first_b);
-        }
-        if (kept) episodes.push_back(std::move(e));
-      }
-      kept_of_action += kept;
-      if (options.on_scenario) options.on_scenario(index, total, name, seed, kept);
     }
   }
   return episodes;

@@ -1,6 +1,7 @@
 #include "anchoring/pipeline/engine.h"
 
 #include <cstdio>
+#include <tuple>
 
 #include "anchoring/core/log.h"
 
@@ -8,6 +9,16 @@ namespace anchoring::pipeline {
 
 namespace {
 constexpr auto kRateWindow = std::chrono::seconds(2);
+}
+
+const char* ActionModelStateName(ActionModelState state) {
+  switch (state) {
+    case ActionModelState::kNone: return "none";
+    case ActionModelState::kLoading: return "loading";
+    case ActionModelState::kReady: return "ready";
+    case ActionModelState::kFailed: return "failed";
+  }
+  return "unknown";
 }
 
 const char* SourceStateName(SourceState state) {
@@ -56,6 +67,16 @@ Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions option
   status_.source = player_.source().description();
   status_.started = clock_.Now();
   status_.db_path = options.db_path;
+  auto actions = std::make_shared<ActionsSnapshot>();
+  actions->model_state = options.make_action_model ? ActionModelState::kLoading : ActionModelState::kNone;
+  if (options.action_model) {
+    actions->model_state = ActionModelState::kReady;
+    actions->model_kind = options.action_model->model->kind();
+    actions->classes = options.action_model->classes;
+    recognizer_ = std::make_unique<learning::ActionRecognizer>(options.action_model, options.recognizer);
+  }
+  status_.action_model = actions->model_state;
+  actions_ = std::move(actions);
 }
 
 PerceptSet Engine::Perceive(const Frame& frame) {
@@ -76,15 +97,118 @@ void Engine::Start() {
   ANCHORING_THROW_UNLESS(!pipeline_thread_.joinable(), "Engine::Start called twice");
   pipeline_thread_ = std::jthread([this](std::stop_token stop) { Run(stop); });
   if (options_.log_stats) stats_thread_ = std::jthread([this](std::stop_token stop) { LogStats(stop); });
+  if (options_.make_action_model && !options_.action_model)
+    model_thread_ = std::jthread([this](std::stop_token stop) { MakeActionModel(stop); });
 }
 
 void Engine::Stop() {
-  for (std::jthread* t : {&pipeline_thread_, &stats_thread_}) {
-    if (t->joinable()) {
-      t->request_stop();
-      t->join();
+  for (std::jthread* t : {&pipeline_thread_, &stats_thread_, &model_thread_})
+    if (t->joinable()) t->request_stop();
+  for (std::jthread* t : {&pipeline_thread_, &stats_thread_, &model_thread_})
+    if (t->joinable()) t->join();
+}
+
+void Engine::MakeActionModel(std::stop_token stop) {
+  Result<std::shared_ptr<const learning::LoadedModel>> model = options_.make_action_model(options_.classifier, stop);
+  if (!model.ok() && model.status().code() == StatusCode::kCancelled) return;
+  auto next = std::make_shared<ActionsSnapshot>();
+  {
+    std::lock_guard lock(actions_mutex_);
+    *next = *actions_;
+    if (model.ok()) {
+      next->model_state = ActionModelState::kReady;
+      next->model_kind = (*model)->model->kind();
+      next->classes = (*model)->classes;
+      pending_model_ = *model;
+      LOG_INFO << "action recognition: " << next->model_kind << " model ready";
+    } else {
+      next->model_state = ActionModelState::kFailed;
+      next->model_error = model.status().ToString();
+      LOG_ERROR << "action recognition is off: " << model.status();
+    }
+    actions_ = next;
+  }
+  std::lock_guard lock(mutex_);
+  status_.action_model = next->model_state;
+}
+
+namespace {
+
+RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vector<std::string>& classes) {
+  RecognizedAction r;
+  r.action_id = p.action_id;
+  r.a = AnchorId(p.a);
+  r.b = AnchorId(p.b);
+  r.start = TimeFromSeconds(p.start);
+  r.last = TimeFromSeconds(p.last);
+  if (p.end) r.end = TimeFromSeconds(*p.end);
+  r.samples = p.samples;
+  for (Eigen::Index c = 0; c < p.mean.size() && c < static_cast<Eigen::Index>(classes.size()); ++c) {
+    r.current.emplace_back(classes[c], p.current(c));
+    r.mean.emplace_back(classes[c], p.mean(c));
+  }
+  if (const int label = p.label(); label >= 0 && label < static_cast<int>(classes.size())) {
+    r.action = classes[label];
+    r.probability = p.mean(label);
+  }
+  return r;
+}
+
+}  // namespace
+
+std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
+  if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
+  if (!recognizer_) {
+    std::lock_guard lock(actions_mutex_);
+    if (pending_model_) {
+      recognizer_ = std::make_unique<learning::ActionRecognizer>(pending_model_, options_.recognizer);
+      pending_model_.reset();
     }
   }
+  if (!recognizer_) return {};
+  const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
+  // The anchors updated by this frame, in the table frame (z up), as the
+  // models were trained (action_dataset.h).
+  std::vector<learning::ObjectPosition> objects;
+  for (const anchors::Anchor& a : set.anchors) {
+    if (a.state != anchors::AnchorState::kActive || a.last_seen != percepts.stamp) continue;
+    const Eigen::Vector3f d = a.last_position() - table.origin;
+    objects.push_back({a.anchor_id.value(), a.category,
+                       Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal))});
+  }
+  const std::vector<learning::RecognizerEvent> events = recognizer_->Update(ToSeconds(percepts.stamp), objects);
+  const std::vector<std::string>& classes = recognizer_->model().classes;
+  std::vector<anchors::AnchorEvent> out;
+  for (const learning::RecognizerEvent& e : events) {
+    const RecognizedAction r = ToRecognized(e.pair, classes);
+    char probability[16];
+    std::snprintf(probability, sizeof probability, "%.3f", r.probability);
+    for (const auto& [id, other, role] : {std::tuple(r.a, r.b, "mover"), std::tuple(r.b, r.a, "partner")}) {
+      anchors::AnchorEvent event;
+      event.kind = anchors::EventKind::kAction;
+      event.anchor_id = id;
+      event.stamp = percepts.stamp;
+      event.details = {{"phase", learning::RecognizerEventName(e.kind)}, {"action", r.action},
+                       {"probability", probability}, {"with", other.value()}, {"role", role},
+                       {"action_id", std::to_string(r.action_id)}};
+      out.push_back(std::move(event));
+    }
+    LOG_INFO << "action " << learning::RecognizerEventName(e.kind) << ": " << r.action << " (" << probability
+             << ") " << r.a.value() << " with " << r.b.value();
+  }
+  // A new snapshot while anything is live or something just ended.
+  std::lock_guard lock(actions_mutex_);
+  if (events.empty() && recognizer_->live().empty() && actions_->live.empty() &&
+      actions_->table_frame == table_.has_value())
+    return out;
+  auto next = std::make_shared<ActionsSnapshot>(*actions_);
+  next->table_frame = table_.has_value();
+  next->live.clear();
+  for (const learning::PairRecognition& p : recognizer_->live()) next->live.push_back(ToRecognized(p, classes));
+  next->finished.clear();
+  for (const learning::PairRecognition& p : recognizer_->finished()) next->finished.push_back(ToRecognized(p, classes));
+  actions_ = std::move(next);
+  return out;
 }
 
 bool Engine::WaitForSourceEnd(Duration timeout) const {
@@ -123,6 +247,7 @@ void Engine::Run(std::stop_token stop) {
     anchors::AnchorDelta delta = anchorer_.Update(percepts);
     std::shared_ptr<const anchors::AnchorSet> snapshot = anchorer_.snapshot();
     const auto t2 = std::chrono::steady_clock::now();
+    for (anchors::AnchorEvent& e : RecognizeActions(percepts, *snapshot)) delta.events.push_back(std::move(e));
     if (store_) store_->Append(std::move(delta));
     {
       std::lock_guard lock(snapshot_mutex_);
@@ -131,6 +256,7 @@ void Engine::Run(std::stop_token stop) {
     std::lock_guard lock(mutex_);
     status_.percepts = percepts.percepts.size();
     status_.anchors = snapshot->anchors.size();
+    status_.live_actions = actions()->live.size();
     status_.perception_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     status_.anchoring_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
     ++status_.frames_received;
@@ -162,6 +288,11 @@ EngineStatus Engine::status() const {
 std::shared_ptr<const anchors::AnchorSet> Engine::anchors() const {
   std::lock_guard lock(snapshot_mutex_);
   return snapshot_;
+}
+
+std::shared_ptr<const ActionsSnapshot> Engine::actions() const {
+  std::lock_guard lock(actions_mutex_);
+  return actions_;
 }
 
 namespace {

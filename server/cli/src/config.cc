@@ -121,4 +121,8 @@ std::filesystem::path BuiltinClassifierPath(const std::string& data_dir) {
   return std::filesystem::path(data_dir) / "models" / "builtin_classifier-v1.json";
 }
 
+std::filesystem::path BuiltinActionModelPath(const std::string& data_dir) {
+  return std::filesystem::path(data_dir) / "models" / "builtin_actions-v1.json";
+}
+
 }  // namespace anchoring::cli

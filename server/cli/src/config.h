@@ -39,6 +39,8 @@ std::string DefaultDataDir();
 
 /// Where the built-in classifier's model is cached under a data directory.
 std::filesystem::path BuiltinClassifierPath(const std::string& data_dir);
+/// Where the built-in action model (pipeline/action_model_training.h) is cached.
+std::filesystem::path BuiltinActionModelPath(const std::string& data_dir);
 
 }  // namespace anchoring::cli
 

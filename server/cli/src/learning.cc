@@ -31,23 +31,14 @@
 
 namespace anchoring::cli {
 
-const std::vector<std::string>& ActionClasses() {
-  static const std::vector<std::string> kClasses = {"pour", "put", "stir", "grate", "slice"};
-  return kClasses;
-}
+const std::vector<std::string>& ActionClasses() { return pipeline::ActionClasses(); }
 
 Result<std::vector<learning::LabelledTrajectory>> LoadLabelled(const std::string& path) {
   Result<std::vector<pipeline::ActionEpisode>> episodes = pipeline::LoadActionDataset(path);
   if (!episodes.ok()) return episodes.status();
-  std::vector<learning::LabelledTrajectory> out;
-  const std::vector<std::string>& classes = ActionClasses();
-  for (const pipeline::ActionEpisode& e : *episodes) {
-    const auto it = std::find(classes.begin(), classes.end(), e.action);
-    if (it == classes.end()) return DataLossError("dataset: " + path + ": unknown action '" + e.action + "'");
-    out.push_back({e.trajectory, static_cast<int>(it - classes.begin()), e.scenario + "-" + std::to_string(e.seed)});
-  }
-  if (out.empty()) return DataLossError("dataset: " + path + ": no episodes");
-  return out;
+  Result<std::vector<learning::LabelledTrajectory>> labelled = pipeline::Labelled(*episodes);
+  if (!labelled.ok()) return DataLossError("dataset: " + path + ": " + labelled.status().message());
+  return labelled;
 }
 
 namespace {

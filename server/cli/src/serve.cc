@@ -12,6 +12,7 @@
 
 #include "anchoring/core/log.h"
 #include "anchoring/perception/dnn_classifier.h"
+#include "anchoring/pipeline/action_model_training.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/pipeline/source_factory.h"
@@ -35,6 +36,7 @@ struct ServeConfig {
   std::string classifier = "builtin";  // builtin, dnn or none
   perception::DnnClassifierOptions dnn;
   bool track = true;
+  std::string actions = "builtin";  // builtin, none, or a model file
 };
 
 // "104,117,123": the per-channel mean the network subtracts, in its channel order.
@@ -98,6 +100,10 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
     ANCHORING_ASSIGN_OR_RETURN(c.dnn.mean, ParseMean(vm["dnn-mean"].as<std::string>()));
   }
   c.track = vm.count("no-tracking") == 0;
+  c.actions = vm["actions"].as<std::string>();
+  if (c.actions.empty()) return InvalidArgumentError("--actions is empty; give builtin, none or a model file");
+  if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))
+    return InvalidArgumentError("--actions '" + c.actions + "' is not builtin, none or a model file (anchord train)");
   return c;
 }
 
@@ -137,6 +143,9 @@ po::options_description ServeFlags() {
       ("dnn-scale", po::value<double>()->default_value(1.0), "--classifier dnn: scale after the mean")
       ("dnn-swap-rb", "--classifier dnn: the network takes RGB (most ONNX models)")
       ("no-tracking", "percepts are the segmented clusters only, without particle filters")
+      ("actions", po::value<std::string>()->default_value("builtin"),
+       "online action recognition: builtin (an LSTM trained on the simulated kitchen, in the background at first "
+       "start, about 4 min, cached in DATA_DIR/models), none, or a model file from anchord train")
       ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
   return d;
 }
@@ -195,6 +204,27 @@ int RunServe(const po::variables_map& vm) {
     engine_options.make_classifier = [dnn]() -> Result<std::shared_ptr<const perception::Classifier>> {
       ANCHORING_ASSIGN_OR_RETURN(auto classifier, perception::LoadDnnClassifier(dnn));
       return std::shared_ptr<const perception::Classifier>(std::move(classifier));
+    };
+  }
+  if (config.actions == "builtin") {
+    const std::filesystem::path model = BuiltinActionModelPath(config.data_dir);
+    const perception::PerceiverOptions perceiver = engine_options.perceiver;
+    engine_options.make_action_model = [model, perceiver](std::shared_ptr<const perception::Classifier> classifier,
+                                                          std::stop_token stop)
+        -> Result<std::shared_ptr<const learning::LoadedModel>> {
+      pipeline::BuiltinActionModelOptions options;
+      options.dataset.perceiver = perceiver;
+      options.dataset.classifier = std::move(classifier);
+      options.dataset.stop = stop;
+      options.progress = [](const std::string& line) { LOG_INFO << line; };
+      return pipeline::LoadOrTrainBuiltinActionModel(model, options);
+    };
+  } else if (config.actions != "none") {
+    const std::filesystem::path model = config.actions;
+    engine_options.make_action_model = [model](std::shared_ptr<const perception::Classifier>, std::stop_token)
+        -> Result<std::shared_ptr<const learning::LoadedModel>> {
+      ANCHORING_ASSIGN_OR_RETURN(learning::LoadedModel loaded, learning::LoadModel(model));
+      return std::make_shared<const learning::LoadedModel>(std::move(loaded));
     };
   }
   if (const auto folder = std::filesystem::path(config.db).parent_path(); !config.db.empty() && !folder.empty()) {

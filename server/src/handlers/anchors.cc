@@ -65,10 +65,8 @@ Result<nlohmann::json> ListEvents(const ApiRequest& request, const pipeline::Eng
     ANCHORING_ASSIGN_OR_RETURN(query.anchor_id, ParseAnchorId(*id));
   }
   if (auto kind = OptionalQuery(request, "kind")) {
-    static const std::vector<std::string> kKinds = {"acquire", "reacquire", "track", "lost", "delete", "merge", "relabel"};
-    if (std::find(kKinds.begin(), kKinds.end(), *kind) == kKinds.end())
-      return InvalidArgumentError("kind '" + *kind + "' is not one of acquire, reacquire, track, lost, delete, "
-                                  "merge, relabel")
+    if (!anchors::ParseEventKind(*kind))
+      return InvalidArgumentError("kind '" + *kind + "' is not one of " + anchors::EventKindNames())
           .WithDetail("field", "kind");
     query.kind = *kind;
   }

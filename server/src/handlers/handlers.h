@@ -23,6 +23,9 @@ Result<nlohmann::json> GetAnchorHistory(const ApiRequest& request, const pipelin
 /// GET /api/v1/events (?from=&to=&limit=&anchor_id=&kind=)
 Result<nlohmann::json> ListEvents(const ApiRequest& request, const pipeline::Engine& engine);
 
+/// GET /api/v1/actions (?anchor_id= keeps the actions that anchor takes part in)
+Result<nlohmann::json> ListActions(const ApiRequest& request, const pipeline::Engine& engine);
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);
 

@@ -62,8 +62,15 @@ struct Anchor {
 };
 
 /// What happened to an anchor. Names are the glossary's and the database's.
-enum class EventKind { kAcquire, kReacquire, kTrack, kLost, kDelete, kMerge, kRelabel };
-const char* EventKindName(EventKind kind);  // "acquire", "reacquire", "track", "lost", "delete", "merge", "relabel"
+/// kAction is recorded by online action recognition (learning/recognizer.h):
+/// the anchor takes part in a recognised action.
+enum class EventKind { kAcquire, kReacquire, kTrack, kLost, kDelete, kMerge, kRelabel, kAction };
+/// "acquire", "reacquire", "track", "lost", "delete", "merge", "relabel", "action"
+const char* EventKindName(EventKind kind);
+/// The kind of that name; nullopt for any other text.
+std::optional<EventKind> ParseEventKind(const std::string& name);
+/// Every kind's name, comma-separated, for error messages.
+std::string EventKindNames();
 
 struct AnchorEvent {
   EventKind kind = EventKind::kAcquire;

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,9 @@ struct FitOptions {
   std::uint64_t seed = 1;
   int max_epochs = 100;                                // an upper bound; early stopping may end sooner
   std::function<void(const EpochReport&)> on_epoch;   // may be empty
+  /// Checked at each epoch (or GMM candidate): Fit then returns Cancelled and
+  /// leaves the model as it was.
+  std::stop_token stop;
 };
 
 /// Per-sequence online state (an LSTM's cell, an HMM's forward message, a

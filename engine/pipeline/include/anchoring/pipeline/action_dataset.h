@@ -19,11 +19,13 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <vector>
 
 #include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/status.h"
+#include "anchoring/learning/experiment.h"
 #include "anchoring/learning/preprocess.h"
 #include "anchoring/perception/classifier.h"
 #include "anchoring/perception/perceiver.h"
@@ -56,7 +58,17 @@ struct ActionDatasetOptions {
   /// run, and the scenario and seed; `kept` false when no pair of anchors
   /// was found.
   std::function<void(int index, int count, const std::string& scenario, std::uint64_t seed, bool kept)> on_scenario;
+  /// Scenarios run at once, one thread each; the data set does not depend on it.
+  int threads = 1;
+  /// Checked every frame: the build then returns Cancelled.
+  std::stop_token stop;
 };
+
+/// The action classes, in the order of the models' outputs: pour, put, stir, grate, slice.
+const std::vector<std::string>& ActionClasses();
+/// The episodes labelled by ActionClasses(), grouped by scenario and seed
+/// (for the by-scenario split). DataLoss for an unknown action or no episode.
+Result<std::vector<learning::LabelledTrajectory>> Labelled(const std::vector<ActionEpisode>& episodes);
 
 /// Builds the data set (fewer episodes of an action than asked when even
 /// the last attempt finds none; on_scenario reports each).

@@ -3,10 +3,12 @@
 //
 // Inputs:  a FrameSource (opened here) and the Clock.
 // Outputs: EngineStatus, a thread-safe summary of what the pipeline is doing,
-//          for /api/v1/health and the once-a-second stats log line.
-// Threads: Start() runs the pipeline on one thread and the stats logger on
-//          another; Stop() ends both within a second. status() may be called
-//          from any thread.
+//          for /api/v1/health and the once-a-second stats log line; the
+//          anchors; the online action recognition (ActionsSnapshot).
+// Threads: Start() runs the pipeline on one thread, the stats logger on
+//          another, and the making of the action model (which may train it,
+//          minutes at first start) on a third; Stop() ends all within a
+//          second. The queries may be called from any thread.
 #ifndef ANCHORING_PIPELINE_ENGINE_H_
 #define ANCHORING_PIPELINE_ENGINE_H_
 
@@ -16,6 +18,8 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <stop_token>
 #include <string>
 #include <thread>
 
@@ -23,6 +27,8 @@
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
 #include "anchoring/history/store.h"
+#include "anchoring/learning/recognizer.h"
+#include "anchoring/perception/description.h"
 #include "anchoring/perception/perceiver.h"
 #include "anchoring/sensor/frame_source.h"
 
@@ -42,6 +48,47 @@ struct EngineOptions {
   /// Or a way to make one, called by Open() after the source opened (so that
   /// a missing camera fails at once, before a classifier trains or loads).
   std::function<Result<std::shared_ptr<const perception::Classifier>>()> make_classifier;
+  /// The action model for online recognition, ready at once; or (when null)
+  /// one made on its own thread after
+  /// Start() (with the classifier above, and a stop token that Stop()
+  /// requests); recognition begins when it returns. Empty: no recognition.
+  std::function<Result<std::shared_ptr<const learning::LoadedModel>>(
+      std::shared_ptr<const perception::Classifier> classifier, std::stop_token stop)>
+      make_action_model;
+  std::shared_ptr<const learning::LoadedModel> action_model;
+  learning::RecognizerOptions recognizer;
+  /// The up axis for recognition until perception finds a table (sources of
+  /// detections never do): the plane through the camera with this normal;
+  /// the default is a level camera's up, -y (y points down in the image).
+  Eigen::Vector4f fallback_table_plane = Eigen::Vector4f(0, -1, 0, 0);
+};
+
+/// The action model's state: none configured, being made (loaded or
+/// trained), ready, or failed (with the reason).
+enum class ActionModelState { kNone, kLoading, kReady, kFailed };
+const char* ActionModelStateName(ActionModelState state);  // "none", "loading", "ready", "failed"
+
+/// Online action recognition now (paper §4.3, learning/recognizer.h).
+/// Times are the frames' stamps.
+struct RecognizedAction {
+  std::uint64_t action_id = 0;
+  AnchorId a, b;  // a's motion started the pair
+  Time start{}, last{};
+  std::optional<Time> end;
+  int samples = 0;
+  std::vector<std::pair<std::string, double>> current;  // the last sample's probability per class
+  std::vector<std::pair<std::string, double>> mean;     // averaged over the samples so far
+  std::string action;                                   // arg-max of mean; "" before the first sample
+  double probability = 0;                               // its mean probability
+};
+struct ActionsSnapshot {
+  ActionModelState model_state = ActionModelState::kNone;
+  std::string model_error;   // for kFailed
+  std::string model_kind;    // "lstm", ... when ready
+  std::vector<std::string> classes;
+  std::vector<RecognizedAction> live;      // by action_id
+  std::vector<RecognizedAction> finished;  // the last ones, oldest first
+  bool table_frame = false;  // false while no table has been seen: positions are then about the fallback up axis
 };
 
 /// What the source is doing.
@@ -63,6 +110,8 @@ struct EngineStatus {
   double perception_ms = 0.0;      // the last frame's
   double anchoring_ms = 0.0;
   std::string db_path;             // "" without history
+  ActionModelState action_model = ActionModelState::kNone;
+  std::size_t live_actions = 0;
 };
 
 class Engine {
@@ -89,6 +138,8 @@ class Engine {
 
   /// The anchor space now: an immutable snapshot, replaced after each frame.
   std::shared_ptr<const anchors::AnchorSet> anchors() const;
+  /// The online action recognition now: an immutable snapshot.
+  std::shared_ptr<const ActionsSnapshot> actions() const;
   /// One anchor: from the live snapshot, else (deleted ones) from the history.
   /// kNotFound when no anchor ever had that id.
   Result<history::AnchorRecord> FindAnchor(const AnchorId& id) const;
@@ -108,6 +159,10 @@ class Engine {
   PerceptSet Perceive(const Frame& frame);
   void Run(std::stop_token stop);
   void LogStats(std::stop_token stop);
+  void MakeActionModel(std::stop_token stop);
+  /// After anchoring: feeds the recogniser; returns its events as anchor
+  /// events (kAction) for the history.
+  std::vector<anchors::AnchorEvent> RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set);
   double FrameRateLocked() const;
 
   EngineOptions options_;
@@ -122,8 +177,16 @@ class Engine {
   mutable std::condition_variable_any changed_;
   EngineStatus status_;
   std::deque<std::chrono::steady_clock::time_point> arrivals_;
+  // Action recognition: the model arrives from model_thread_ (guarded by
+  // actions_mutex_), the recogniser lives on the pipeline thread.
+  mutable std::mutex actions_mutex_;  // guards actions_ and pending_model_
+  std::shared_ptr<const ActionsSnapshot> actions_;
+  std::shared_ptr<const learning::LoadedModel> pending_model_;
+  std::unique_ptr<learning::ActionRecognizer> recognizer_;  // pipeline thread only
+  std::optional<perception::TableFrame> table_;             // pipeline thread only: the last table seen
   std::jthread pipeline_thread_;
   std::jthread stats_thread_;
+  std::jthread model_thread_;
 };
 
 }  // namespace anchoring::pipeline

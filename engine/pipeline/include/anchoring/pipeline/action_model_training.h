@@ -1,0 +1,45 @@
+// The built-in action model: what a fresh install recognises actions with,
+// without the user training anything (issue "Action learning", out of the
+// box). It is an LSTM on pos+vel, trained by the paper's protocol (random
+// 80/10/10 split of the rotated episodes, early stopping on validation) on
+// the action data set of the simulated kitchen run through the full pipeline
+// (action_dataset.h, the paper's counts), and cached as a model file.
+//
+// Its scenarios start at seed 1001, so that the simulated kitchen the daemon
+// plays by default (seeds 1, 2, ...) and the tests' scenarios are unseen.
+#ifndef ANCHORING_PIPELINE_ACTION_MODEL_TRAINING_H_
+#define ANCHORING_PIPELINE_ACTION_MODEL_TRAINING_H_
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <stop_token>
+#include <string>
+
+#include "anchoring/core/status.h"
+#include "anchoring/learning/model.h"
+#include "anchoring/pipeline/action_dataset.h"
+
+namespace anchoring::pipeline {
+
+struct BuiltinActionModelOptions {
+  ActionDatasetOptions dataset;  // first_seed 1001 and 2 threads unless set otherwise
+  std::string kind = "lstm";
+  learning::Signals signals = learning::Signals::kPosVel;
+  std::function<void(const std::string&)> progress;  // one line per step (log)
+  BuiltinActionModelOptions() {
+    dataset.first_seed = 1001;
+    dataset.threads = 2;
+  }
+};
+
+/// Loads the model at `path` when it is a readable model file; else builds the
+/// data set (saved beside it as ...dataset.json), fits, saves and returns the
+/// model. About 4 minutes on the 2-core reference machine (logged through
+/// `progress`). Cancelled when options.dataset.stop is requested.
+Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionModel(
+    const std::filesystem::path& path, const BuiltinActionModelOptions& options);
+
+}  // namespace anchoring::pipeline
+
+#endif  // ANCHORING_PIPELINE_ACTION_MODEL_TRAINING_H_

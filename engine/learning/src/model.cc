@@ -17,10 +17,31 @@ constexpr int kVersion = 1;
 nlohmann::json VectorJson(const Eigen::VectorXf& v) { return std::vector<float>(v.data(), v.data() + v.size()); }
 }  // namespace
 
-Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind) {
-  if (kind == "hmm") return std::unique_ptr<ActionModel>(std::make_unique<HmmModel>());
-  if (kind == "crbm") return std::unique_ptr<ActionModel>(std::make_unique<CrbmModel>());
-  if (kind == "lstm") return std::unique_ptr<ActionModel>(std::make_unique<LstmModel>());
+Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const ModelSize& size) {
+  if (size.components < 0 || size.hidden < 0 || size.order < 0)
+    return InvalidArgumentError("model: sizes must be >= 1 (0 keeps the default)");
+  auto refuse = [&](const char* what) {
+    return InvalidArgumentError("model: a " + kind + " has no " + what + " to set");
+  };
+  if (kind == "hmm") {
+    if (size.hidden || size.order) return refuse(size.hidden ? "hidden units" : "order");
+    HmmOptions o;
+    if (size.components) o.candidate_components = {size.components};
+    return std::unique_ptr<ActionModel>(std::make_unique<HmmModel>(o));
+  }
+  if (kind == "crbm") {
+    if (size.components) return refuse("GMM components");
+    CrbmOptions o;
+    if (size.hidden) o.hidden_units = size.hidden;
+    if (size.order) o.order = size.order;
+    return std::unique_ptr<ActionModel>(std::make_unique<CrbmModel>(o));
+  }
+  if (kind == "lstm") {
+    if (size.components || size.order) return refuse(size.order ? "order" : "GMM components");
+    LstmOptions o;
+    if (size.hidden) o.hidden = size.hidden;
+    return std::unique_ptr<ActionModel>(std::make_unique<LstmModel>(o));
+  }
   return InvalidArgumentError("model: unknown kind '" + kind + "' (expected hmm, crbm or lstm)");
 }
 

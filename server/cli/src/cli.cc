@@ -23,6 +23,8 @@ const std::vector<Command>& Commands() {
       {"dataset", "build the action data set: simulated scenarios through the pipeline, two anchors' trajectories each",
        &DatasetFlags, &RunDataset, "what"},
       {"train", "train an action model (hmm, crbm, lstm) on a data set and save it", &TrainFlags, &RunTrain},
+      {"models", "make sure the built-in classifier and action model are cached, training what is missing",
+       &ModelsFlags, &RunModels},
   };
   return kCommands;
 }

@@ -46,6 +46,9 @@ int RunTrain(const po::variables_map& flags);
 po::options_description DatasetFlags();
 int RunDataset(const po::variables_map& flags);
 
+po::options_description ModelsFlags();
+int RunModels(const po::variables_map& flags);
+
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);
 int RunHistoryBench(const po::variables_map& flags);

@@ -150,7 +150,7 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
 po::options_description EvaluateFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring or learning")
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, learning, complexity (Figure 7) or real-actions")
       ("scenarios", po::value<int>()->default_value(20), "scenarios to run, cycling pour, stir, put, grate, slice")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
@@ -166,7 +166,10 @@ po::options_description EvaluateFlags() {
       ("signals", po::value<std::string>()->default_value("all"),
        "learning: inputs, comma-separated (pos, vel, acc, pos+vel, pos+vel+acc) or all")
       ("splits", po::value<std::string>()->default_value("random,by-scenario"), "learning: random, by-scenario")
-      ("max-epochs", po::value<int>()->default_value(0), "learning: epoch cap per fit; 0: each model's default");
+      ("max-epochs", po::value<int>()->default_value(0), "learning: epoch cap per fit; 0: each model's default")
+      ("take", po::value<std::string>(), "real-actions: a KIT bimacs take's 3d_objects folder")
+      ("truth", po::value<std::string>(), "real-actions: the take's ground-truth segmentation (take_N.json)")
+      ("model-files", po::value<std::string>(), "real-actions: model files, comma-separated (anchord train --out)");
   return d;
 }
 
@@ -174,7 +177,11 @@ int RunEvaluate(const po::variables_map& vm) {
   if (!vm.count("what")) return UsageError("evaluate", "say what to evaluate, e.g. 'anchord evaluate anchoring'");
   const std::string what = vm["what"].as<std::string>();
   if (what == "learning") return RunLearningEvaluation(vm);
-  if (what != "anchoring") return UsageError("evaluate", "unknown evaluation '" + what + "'; use anchoring or learning");
+  if (what == "real-actions") return RunRealActionsEvaluation(vm);
+  if (what == "complexity") return RunComplexityEvaluation(vm);
+  if (what != "anchoring")
+    return UsageError("evaluate",
+                      "unknown evaluation '" + what + "'; use anchoring, learning, complexity or real-actions");
   pipeline::AnchoringEvaluationOptions options;
   options.scenarios = vm["scenarios"].as<int>();
   if (options.scenarios < 1 || options.scenarios > 10000)

@@ -67,10 +67,11 @@ std::function<void(const learning::EpochReport&)> ProgressBar(const std::string&
 }
 
 Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& episodes, const std::string& kind,
-                            const learning::ProtocolOptions& protocol, int max_epochs) {
+                            const learning::ProtocolOptions& protocol, int max_epochs,
+                            const learning::ModelSize& size) {
   Result<learning::PreparedData> data = learning::Prepare(episodes, protocol);
   if (!data.ok()) return data.status();
-  Result<std::unique_ptr<learning::ActionModel>> model = learning::MakeModel(kind);
+  Result<std::unique_ptr<learning::ActionModel>> model = learning::MakeModel(kind, size);
   if (!model.ok()) return model.status();
   learning::FitOptions fit;
   fit.seed = protocol.seed;
@@ -84,6 +85,7 @@ Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& epi
   TrainedRun run;
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   run.scores = learning::Score(**model, data->test, static_cast<int>(ActionClasses().size()));
+  run.validation = learning::Score(**model, data->validation, static_cast<int>(ActionClasses().size()));
   run.preprocessing = data->preprocessing;
   run.model = std::move(model).value();
   return run;
@@ -98,6 +100,9 @@ po::options_description TrainFlags() {
       ("split", po::value<std::string>()->default_value("random"), "random (the paper's) or by-scenario")
       ("seed", po::value<std::string>()->default_value("1"), "seed of the split and of the model")
       ("max-epochs", po::value<int>()->default_value(0), "0: the model's own default")
+      ("components", po::value<int>()->default_value(0), "hmm: GMM components (0: chosen on validation from 10-200)")
+      ("hidden", po::value<int>()->default_value(0), "crbm, lstm: hidden units (0: the default, 500 and 50)")
+      ("order", po::value<int>()->default_value(0), "crbm: past samples (0: the default, 10)")
       ("out", po::value<std::string>(), "the model file to write")
       ("json", "print the scores as one JSON object");
   return d;
@@ -166,7 +171,10 @@ int RunTrain(const po::variables_map& vm) {
     std::cerr << "anchord train: " << episodes.status().message() << "\n";
     return kExitFailure;
   }
-  Result<TrainedRun> run = TrainOne(*episodes, kind, *protocol, max_epochs);
+  const learning::ModelSize size{vm["components"].as<int>(), vm["hidden"].as<int>(), vm["order"].as<int>()};
+  if (Result<std::unique_ptr<learning::ActionModel>> m = learning::MakeModel(kind, size); !m.ok())
+    return UsageError("train", m.status().message());
+  Result<TrainedRun> run = TrainOne(*episodes, kind, *protocol, max_epochs, size);
   if (!run.ok()) {
     std::cerr << "anchord train: " << run.status().message() << "\n";
     return kExitFailure;
@@ -274,6 +282,82 @@ int RunLearningEvaluation(const po::variables_map& vm) {
   }
   if (vm.count("json")) std::cout << json_out.dump() << "\n";
   else std::cout << md.str();
+  return kExitOk;
+}
+
+}  // namespace anchoring::cli
+
+namespace anchoring::cli {
+
+// anchord evaluate complexity: the paper's Figure 7, per-sample accuracy
+// against each model's size, pos+vel, one fit per size: HMM GMM components,
+// cRBM hidden units (order 10) and order (500 hidden), LSTM hidden units.
+int RunComplexityEvaluation(const po::variables_map& vm) {
+  if (!vm.count("data")) return UsageError("evaluate", "--data FILE is required (anchord dataset build --out FILE)");
+  std::vector<std::string> models;
+  {
+    std::stringstream in(vm["models"].as<std::string>());
+    for (std::string m; std::getline(in, m, ',');) {
+      if (m.empty()) continue;
+      if (m != "hmm" && m != "crbm" && m != "lstm")
+        return UsageError("evaluate", "--models: '" + m + "' is not hmm, crbm or lstm");
+      models.push_back(m);
+    }
+  }
+  const std::string split = vm["splits"].as<std::string>() == "random,by-scenario" ? "random" : vm["splits"].as<std::string>();
+  Result<learning::ProtocolOptions> protocol = ParseProtocol("pos+vel", split, vm["seed"].as<std::string>());
+  if (!protocol.ok()) return UsageError("evaluate", protocol.status().message() + " (complexity takes one split)");
+  const int max_epochs = vm["max-epochs"].as<int>();
+  if (max_epochs < 0 || max_epochs > 100000) return UsageError("evaluate", "--max-epochs must be in [0, 100000]");
+  Result<std::vector<learning::LabelledTrajectory>> episodes = LoadLabelled(vm["data"].as<std::string>());
+  if (!episodes.ok()) {
+    std::cerr << "anchord evaluate: " << episodes.status().message() << "\n";
+    return kExitFailure;
+  }
+  struct Point {
+    std::string model, parameter;
+    int value;
+    learning::ModelSize size;
+  };
+  std::vector<Point> points;
+  for (const std::string& m : models) {
+    if (m == "hmm")
+      for (int k : {10, 30, 50, 70, 150, 200}) points.push_back({m, "components", k, {k, 0, 0}});
+    if (m == "crbm") {
+      for (int h : {50, 100, 250, 500, 1000}) points.push_back({m, "hidden", h, {0, h, 10}});
+      for (int n : {5, 15, 20}) points.push_back({m, "order", n, {0, 500, n}});  // order 10 is the hidden sweep's 500
+    }
+    if (m == "lstm")
+      for (int h : {10, 25, 50, 75, 100}) points.push_back({m, "hidden", h, {0, h, 0}});
+  }
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  std::ostringstream md;
+  md << "Figure 7: per-sample accuracy (%) against model size, pos+vel, " << split << " split\n\n"
+     << "| model | parameter | value | validation | test | fit |\n|---|---|---|---|---|---|\n";
+  for (const Point& p : points) {
+    Result<TrainedRun> run = TrainOne(*episodes, p.model, *protocol, max_epochs, p.size);
+    if (!run.ok()) {
+      std::cerr << "anchord evaluate: " << p.model << " " << p.parameter << " " << p.value << ": "
+                << run.status().message() << "\n";
+      return kExitFailure;
+    }
+    list.push_back({{"model", p.model}, {"parameter", p.parameter}, {"value", p.value},
+                    {"validation_accuracy", run->validation.per_sample_accuracy},
+                    {"test_accuracy", run->scores.per_sample_accuracy}, {"seconds", run->seconds}});
+    char row[160];
+    std::snprintf(row, sizeof row, "| %s | %s | %d | %.2f | %.2f | %s |\n", p.model.c_str(), p.parameter.c_str(),
+                  p.value, 100 * run->validation.per_sample_accuracy, 100 * run->scores.per_sample_accuracy,
+                  Duration(run->seconds).c_str());
+    md << row;
+  }
+  if (vm.count("json")) {
+    std::cout << nlohmann::ordered_json{{"evaluate", "complexity"}, {"signals", "pos+vel"}, {"split", split},
+                                        {"episodes", episodes->size()}, {"points", list}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << md.str();
+  }
   return kExitOk;
 }
 

@@ -26,13 +26,17 @@ struct TrainedRun {
   std::unique_ptr<learning::ActionModel> model;
   learning::Preprocessing preprocessing;
   learning::Scores scores;  // on the test part
+  learning::Scores validation;
   double seconds = 0;       // fitting only
 };
 /// Prepare, fit (max_epochs 0: the model's default), score on the test part.
 Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& episodes, const std::string& kind,
-                            const learning::ProtocolOptions& protocol, int max_epochs);
+                            const learning::ProtocolOptions& protocol, int max_epochs,
+                            const learning::ModelSize& size = {});
 
 int RunLearningEvaluation(const po::variables_map& flags);
+int RunRealActionsEvaluation(const po::variables_map& flags);
+int RunComplexityEvaluation(const po::variables_map& flags);
 
 }  // namespace anchoring::cli
 

@@ -6,6 +6,9 @@
 #include <fstream>
 #include <random>
 
+#include "anchoring/learning/crbm.h"
+#include "anchoring/learning/hmm.h"
+#include "anchoring/learning/lstm.h"
 #include "anchoring/learning/model.h"
 
 namespace anchoring::learning {
@@ -74,6 +77,26 @@ TEST_P(ModelFileTest, SavedAndLoadedModelPredictsIdentically) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, ModelFileTest, ::testing::Values("hmm", "crbm", "lstm"));
+
+TEST(ModelSizeTest, ASizeReachesTheModelAndAForeignOneIsRefused) {
+  auto lstm = MakeModel("lstm", {.hidden = 7});
+  ASSERT_TRUE(lstm.ok()) << lstm.status();
+  EXPECT_EQ(dynamic_cast<const LstmModel&>(**lstm).options().hidden, 7);
+  auto crbm = MakeModel("crbm", {.hidden = 40, .order = 5});
+  ASSERT_TRUE(crbm.ok()) << crbm.status();
+  EXPECT_EQ(dynamic_cast<const CrbmModel&>(**crbm).options().hidden_units, 40);
+  EXPECT_EQ(dynamic_cast<const CrbmModel&>(**crbm).options().order, 5);
+  auto hmm = MakeModel("hmm", {.components = 3});
+  ASSERT_TRUE(hmm.ok()) << hmm.status();
+  FitOptions fit;
+  fit.max_epochs = 3;
+  ASSERT_TRUE((*hmm)->Fit(Toy(8, 1), Toy(4, 2), 2, fit).ok());
+  ASSERT_EQ(dynamic_cast<const HmmModel&>(**hmm).candidates().size(), 1u) << "only the size asked is tried";
+  EXPECT_EQ(dynamic_cast<const HmmModel&>(**hmm).gmm().components(), 3);
+  EXPECT_EQ(MakeModel("lstm", {.order = 5}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(MakeModel("hmm", {.hidden = 5}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(MakeModel("crbm", {.hidden = -1}).status().code(), StatusCode::kInvalidArgument);
+}
 
 TEST(ModelFileTest, RefusesMissingMalformedAndForeignFiles) {
   TempDir dir;

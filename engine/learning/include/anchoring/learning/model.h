@@ -89,9 +89,19 @@ class ActionModel {
   virtual Status Deserialize(const std::string& json) = 0;
 };
 
+/// The size of a model (the paper's Figure 7 varies it); 0 keeps the kind's
+/// default. hmm: GMM components (else the candidates 10..200 are tried on
+/// validation); crbm: hidden units and order; lstm: hidden units.
+struct ModelSize {
+  int components = 0;  // hmm
+  int hidden = 0;      // crbm, lstm
+  int order = 0;       // crbm
+};
+
 /// An unfitted model of a kind: "hmm", "crbm" or "lstm" (InvalidArgument
-/// otherwise), with that kind's default hyper-parameters.
-Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind);
+/// otherwise, or for a size the kind does not have, or a negative one), with
+/// that kind's default hyper-parameters but for `size`.
+Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const ModelSize& size = {});
 
 /// Saves a fitted model with its class names and preprocessing (one JSON
 /// file: {"format": "anchord-action-model", "version": 1, "kind", "classes",

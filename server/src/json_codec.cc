@@ -142,6 +142,7 @@ nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& r) {
           {"last", ToSeconds(r.last)},
           {"end", r.end ? nlohmann::json(ToSeconds(*r.end)) : nlohmann::json()},
           {"samples", r.samples},
+          {"averaged", r.averaged},
           {"mean", probabilities(r.mean)},
           {"current", probabilities(r.current)}};
 }

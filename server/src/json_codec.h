@@ -43,7 +43,7 @@ nlohmann::json PositionJson(Time t, const Eigen::Vector3f& p);
 /// {"event_id", "t", "kind", "anchor_id", "details"}
 nlohmann::json EventJson(const history::EventRecord& record);
 /// One pair's recognition: {"action_id", "anchors": [mover, partner], "action",
-/// "probability", "start", "last", "end", "samples", "mean", "current"}.
+/// "probability", "start", "last", "end", "samples", "averaged", "mean", "current"}.
 nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& action);
 /// {"model": {"state", "kind", "classes"[, "error"]}, "table_frame", "live": [...], "finished": [newest first]}
 nlohmann::json ActionsJson(const pipeline::ActionsSnapshot& snapshot);

@@ -21,7 +21,7 @@ Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const Mo
   if (size.components < 0 || size.hidden < 0 || size.order < 0)
     return InvalidArgumentError("model: sizes must be >= 1 (0 keeps the default)");
   auto refuse = [&](const char* what) {
-    return InvalidArgumentError("model: a " + kind + " has no " + what + " to set");
+    return InvalidArgumentError("model: " + kind + " has no " + what + " to set");
   };
   if (kind == "hmm") {
     if (size.hidden || size.order) return refuse(size.hidden ? "hidden units" : "order");

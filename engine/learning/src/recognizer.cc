@@ -33,8 +33,23 @@ Vec6 Stack(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
 
 }  // namespace
 
+std::vector<bool> MovingSamples(const std::vector<double>& t, const std::vector<Eigen::Vector3f>& p,
+                                const RecognizerOptions& options) {
+  ANCHORING_THROW_UNLESS(t.size() == p.size(), t.size(), p.size());
+  std::vector<bool> moving(t.size(), false);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] - t.front() < 0.5 * options.move_window_s) continue;
+    for (std::size_t j = k; j-- > 0 && t[j] >= t[k] - options.move_window_s;)
+      if ((p[k] - p[j]).norm() > options.move_threshold_m) {
+        moving[k] = true;
+        break;
+      }
+  }
+  return moving;
+}
+
 int PairRecognition::label() const {
-  if (samples == 0 || mean.size() == 0) return -1;
+  if (averaged == 0 || mean.size() == 0) return -1;
   Eigen::Index best = 0;
   mean.maxCoeff(&best);
   return static_cast<int>(best);
@@ -94,7 +109,9 @@ void ActionRecognizer::Sample(Pair& pair, const Vec6& raw) {
   out.current = probabilities;
   if (out.samples == 0) out.mean = Eigen::VectorXf::Zero(probabilities.size());
   ++out.samples;
-  out.mean += (probabilities - out.mean) / static_cast<float>(out.samples);
+  if (!pair.moving) return;
+  ++out.averaged;
+  out.mean += (probabilities - out.mean) / static_cast<float>(out.averaged);
 }
 
 // Resamples as Features() does: sample k at start + k / rate, linear between
@@ -139,12 +156,16 @@ std::vector<RecognizerEvent> ActionRecognizer::Update(double t, const std::vecto
     track.samples.emplace_back(t, o.position);
     track.last_seen = t;
     while (track.samples.size() > 1 && track.samples.front().first < t - keep) track.samples.pop_front();
-    // The oldest sample inside the window, if the window is mostly covered.
+    // Moving: farther than the threshold from any of its positions in the
+    // window (a stirring spoon comes back near where it was a turn ago, but
+    // not everywhere), once the window is mostly covered.
+    const bool covered = t - track.samples.front().first >= 0.5 * options_.move_window_s;
     for (const auto& [ts, p] : track.samples) {
       if (ts < t - options_.move_window_s) continue;
-      if (t - ts >= 0.5 * options_.move_window_s && (o.position - p).norm() > options_.move_threshold_m)
+      if (covered && (o.position - p).norm() > options_.move_threshold_m) {
         track.last_moved = t;
-      break;
+        break;
+      }
     }
   }
   std::erase_if(tracks_, [&](const auto& entry) { return entry.second.last_seen < t - keep; });
@@ -163,6 +184,8 @@ std::vector<RecognizerEvent> ActionRecognizer::Update(double t, const std::vecto
     const auto ta = tracks_.find(pair.out.a), tb = tracks_.find(pair.out.b);
     const Eigen::Vector3f a = seen.count(pair.out.a) ? seen[pair.out.a]->position : pair.prev_a;
     const Eigen::Vector3f b = seen.count(pair.out.b) ? seen[pair.out.b]->position : pair.prev_b;
+    pair.moving = false;
+    for (const auto& track : {ta, tb}) pair.moving |= track != tracks_.end() && track->second.last_moved == t;
     Feed(pair, t, a, b);
     announce(pair);
     const bool gone = ta == tracks_.end() || tb == tracks_.end() ||

@@ -10,6 +10,7 @@
 #include "anchoring/pipeline/evaluation.h"
 #include "anchoring/sim/scenario.h"
 #include "anchoring/sim/sim_source.h"
+#include "recognition_input.h"
 
 namespace anchoring::pipeline {
 
@@ -24,12 +25,50 @@ struct Recorded {
   std::vector<std::map<std::string, Eigen::Vector3f>> positions;  // anchor -> table-frame position, per frame
   std::map<int, std::map<std::string, int>> nearest;             // object -> anchor -> action frames it was the nearest
   std::map<int, std::map<std::string, int>> nearest_outside;     // the same, before and after the action
+  std::vector<double> all_t;                                      // every frame, for Segment::kMotion
+  std::vector<std::map<std::string, Eigen::Vector3f>> all_positions;
 };
 
+// Segment::kMotion: replaces the action window's frames in `rec` by the
+// frames from a second before either anchor first moves to when both last
+// moved (held positions; unchanged when neither moves).
+void MotionSegment(Recorded& rec, const std::string& a, const std::string& b) {
+  const learning::RecognizerOptions rule;
+  std::optional<std::size_t> first, last;
+  for (const std::string& id : {a, b}) {
+    std::vector<double> t;
+    std::vector<Eigen::Vector3f> p;
+    std::vector<std::size_t> frame;
+    for (std::size_t k = 0; k < rec.all_t.size(); ++k)
+      if (rec.all_positions[k].count(id)) {
+        t.push_back(rec.all_t[k]);
+        p.push_back(rec.all_positions[k].at(id));
+        frame.push_back(k);
+      }
+    const std::vector<bool> moving = learning::MovingSamples(t, p, rule);
+    for (std::size_t i = 0; i < moving.size(); ++i) {
+      if (!moving[i]) continue;
+      if (!first || frame[i] < *first) first = frame[i];
+      if (!last || frame[i] > *last) last = frame[i];
+    }
+  }
+  if (!first) return;
+  rec.t.clear();
+  rec.positions.clear();
+  const double from = rec.all_t[*first] - rule.move_window_s;
+  for (std::size_t k = 0; k <= *last; ++k) {
+    if (rec.all_t[k] < from) continue;
+    rec.t.push_back(rec.all_t[k]);
+    rec.positions.push_back(rec.all_positions[k]);
+  }
+}
+
 // One scenario through perception and anchoring: its episode, or nullopt
-// when its two objects did not get two anchors.
+// when its two objects did not get two anchors. A recogniser, if given, is
+// fed every frame as the daemon feeds its own (t: seconds from the start).
 Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& options, const std::string& name,
-                                                   std::uint64_t seed) {
+                                                   std::uint64_t seed,
+                                                   learning::ActionRecognizer* recognizer = nullptr) {
   AnchoringEvaluationOptions scoring;
   scoring.match_distance_m = options.match_distance_m;
   scoring.perceiver = options.perceiver;
@@ -59,6 +98,7 @@ Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& o
       have_table = true;
     }
     const anchors::AnchorDelta delta = anchorer.Update(input);
+    if (recognizer && have_table) recognizer->Update(t, RecognitionInput(*anchorer.snapshot(), input.stamp, table));
     const bool in_action = window.Contains(t);
     const EvaluationFrame ev = MakeEvaluationFrame(frame, delta, scoring);
     for (const AnchorObservation& h : ev.anchors) {
@@ -76,6 +116,10 @@ Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& o
         if (dist <= best_d) best_d = dist, best = &h;
       }
       if (best) ++(in_action ? rec.nearest : rec.nearest_outside)[o.object_id][best->anchor_id.value()];
+    }
+    if (options.segment == ActionDatasetOptions::Segment::kMotion) {
+      rec.all_t.push_back(t);
+      rec.all_positions.push_back(last);
     }
     if (!in_action) continue;
     rec.t.push_back(t);
@@ -103,6 +147,7 @@ Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& o
     e.action = scenario->action();
     e.anchor_a = chosen[0];
     e.anchor_b = chosen[1];
+    if (options.segment == ActionDatasetOptions::Segment::kMotion) MotionSegment(rec, e.anchor_a, e.anchor_b);
     // Frames before an anchor's first position take that first position.
     std::optional<Eigen::Vector3f> first_a, first_b;
     for (const auto& p : rec.positions) {
@@ -160,8 +205,9 @@ Result<std::vector<ActionEpisode>> BuildActionDataset(const ActionDatasetOptions
       const int batch = std::min({options.threads, attempts - i, count - kept_of_action});
       std::vector<std::future<Result<std::optional<ActionEpisode>>>> running;
       for (int b = 0; b < batch; ++b)
-        running.push_back(std::async(std::launch::async, RecordEpisode, std::cref(options), std::cref(name),
-                                     options.first_seed + static_cast<std::uint64_t>(i + b)));
+        running.push_back(std::async(std::launch::async, [&options, &name, seed = options.first_seed + i + b] {
+          return RecordEpisode(options, name, seed);
+        }));
       std::vector<Result<std::optional<ActionEpisode>>> results;
       for (auto& r : running) results.push_back(r.get());
       for (int b = 0; b < batch && kept_of_action < count; ++b, ++i, ++index) {
@@ -175,6 +221,57 @@ Result<std::vector<ActionEpisode>> BuildActionDataset(const ActionDatasetOptions
     }
   }
   return episodes;
+}
+
+Result<std::vector<OnlineRecognitionResult>> EvaluateOnlineRecognition(
+    const ActionDatasetOptions& options, std::shared_ptr<const learning::LoadedModel> model,
+    const learning::RecognizerOptions& recognizer_options) {
+  ANCHORING_THROW_UNLESS(model && options.threads >= 1, options.threads);
+  std::vector<std::pair<std::string, std::uint64_t>> runs;
+  for (const auto& [name, count] : options.counts)
+    for (int i = 0; i < count; ++i) runs.emplace_back(name, options.first_seed + static_cast<std::uint64_t>(i));
+  auto one = [&](const std::string& name, std::uint64_t seed) -> Result<OnlineRecognitionResult> {
+    learning::ActionRecognizer recognizer(model, recognizer_options);
+    ANCHORING_ASSIGN_OR_RETURN(std::optional<ActionEpisode> episode, RecordEpisode(options, name, seed, &recognizer));
+    OnlineRecognitionResult r;
+    r.scenario = name;
+    r.seed = seed;
+    std::vector<learning::PairRecognition> pairs(recognizer.finished().begin(), recognizer.finished().end());
+    for (const learning::PairRecognition& p : recognizer.live()) pairs.push_back(p);
+    r.pairs = static_cast<int>(pairs.size());
+    if (!episode) return r;
+    r.truth_pair = true;
+    r.anchor_a = episode->anchor_a;
+    r.anchor_b = episode->anchor_b;
+    const auto& classes = model->classes;
+    // The recognised pair of the two objects' anchors (either order) with the
+    // most samples.
+    const learning::PairRecognition* best = nullptr;
+    for (const learning::PairRecognition& p : pairs) {
+      const bool same = (p.a == r.anchor_a && p.b == r.anchor_b) || (p.a == r.anchor_b && p.b == r.anchor_a);
+      if (same && p.label() >= 0 && (!best || p.samples > best->samples)) best = &p;
+    }
+    if (!best) return r;
+    r.recognised = true;
+    r.predicted = classes[best->label()];
+    r.probability = best->mean(best->label());
+    r.samples = best->samples;
+    return r;
+  };
+  std::vector<OnlineRecognitionResult> out;
+  for (std::size_t i = 0; i < runs.size(); i += options.threads) {
+    std::vector<std::future<Result<OnlineRecognitionResult>>> running;
+    for (std::size_t b = i; b < std::min(runs.size(), i + options.threads); ++b)
+      running.push_back(std::async(std::launch::async, one, runs[b].first, runs[b].second));
+    for (auto& f : running) {
+      Result<OnlineRecognitionResult> r = f.get();
+      if (!r.ok()) return r.status();
+      if (options.on_scenario) options.on_scenario(static_cast<int>(out.size()), static_cast<int>(runs.size()),
+                                                   r->scenario, r->seed, r->recognised);
+      out.push_back(std::move(r).value());
+    }
+  }
+  return out;
 }
 
 Status SaveActionDataset(const std::vector<ActionEpisode>& episodes, const std::filesystem::path& path) {

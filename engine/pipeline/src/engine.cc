@@ -4,6 +4,7 @@
 #include <tuple>
 
 #include "anchoring/core/log.h"
+#include "recognition_input.h"
 
 namespace anchoring::pipeline {
 
@@ -143,6 +144,7 @@ RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vec
   r.last = TimeFromSeconds(p.last);
   if (p.end) r.end = TimeFromSeconds(*p.end);
   r.samples = p.samples;
+  r.averaged = p.averaged;
   for (Eigen::Index c = 0; c < p.mean.size() && c < static_cast<Eigen::Index>(classes.size()); ++c) {
     r.current.emplace_back(classes[c], p.current(c));
     r.mean.emplace_back(classes[c], p.mean(c));
@@ -167,16 +169,8 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
   }
   if (!recognizer_) return {};
   const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
-  // The anchors updated by this frame, in the table frame (z up), as the
-  // models were trained (action_dataset.h).
-  std::vector<learning::ObjectPosition> objects;
-  for (const anchors::Anchor& a : set.anchors) {
-    if (a.state != anchors::AnchorState::kActive || a.last_seen != percepts.stamp) continue;
-    const Eigen::Vector3f d = a.last_position() - table.origin;
-    objects.push_back({a.anchor_id.value(), a.category,
-                       Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal))});
-  }
-  const std::vector<learning::RecognizerEvent> events = recognizer_->Update(ToSeconds(percepts.stamp), objects);
+  const std::vector<learning::RecognizerEvent> events =
+      recognizer_->Update(ToSeconds(percepts.stamp), RecognitionInput(set, percepts.stamp, table));
   const std::vector<std::string>& classes = recognizer_->model().classes;
   std::vector<anchors::AnchorEvent> out;
   for (const learning::RecognizerEvent& e : events) {

@@ -150,7 +150,8 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
 po::options_description EvaluateFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, learning, complexity (Figure 7) or real-actions")
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, learning, complexity (Figure 7), real-actions or "
+       "online-actions")
       ("scenarios", po::value<int>()->default_value(20), "scenarios to run, cycling pour, stir, put, grate, slice")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
@@ -169,7 +170,7 @@ po::options_description EvaluateFlags() {
       ("max-epochs", po::value<int>()->default_value(0), "learning: epoch cap per fit; 0: each model's default")
       ("take", po::value<std::string>(), "real-actions: a KIT bimacs take's 3d_objects folder")
       ("truth", po::value<std::string>(), "real-actions: the take's ground-truth segmentation (take_N.json)")
-      ("model-files", po::value<std::string>(), "real-actions: model files, comma-separated (anchord train --out)");
+      ("model-files", po::value<std::string>(), "real-actions: model files, comma-separated (anchord train --out); online-actions: one (default: the built-in)");
   return d;
 }
 
@@ -179,9 +180,10 @@ int RunEvaluate(const po::variables_map& vm) {
   if (what == "learning") return RunLearningEvaluation(vm);
   if (what == "real-actions") return RunRealActionsEvaluation(vm);
   if (what == "complexity") return RunComplexityEvaluation(vm);
+  if (what == "online-actions") return RunOnlineActionsEvaluation(vm);
   if (what != "anchoring")
-    return UsageError("evaluate",
-                      "unknown evaluation '" + what + "'; use anchoring, learning, complexity or real-actions");
+    return UsageError("evaluate", "unknown evaluation '" + what +
+                                      "'; use anchoring, learning, complexity, real-actions or online-actions");
   pipeline::AnchoringEvaluationOptions options;
   options.scenarios = vm["scenarios"].as<int>();
   if (options.scenarios < 1 || options.scenarios > 10000)

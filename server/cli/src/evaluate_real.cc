@@ -10,7 +10,10 @@
 #include <sstream>
 
 #include "anchoring/learning/model.h"
+#include "anchoring/pipeline/action_model_training.h"
+#include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/real_actions.h"
+#include "config.h"
 #include "commands.h"
 #include "learning_commands.h"
 
@@ -95,6 +98,102 @@ int RunRealActionsEvaluation(const po::variables_map& vm) {
               << "\n";
   } else {
     std::cout << table.str() << "\n" << right << " of " << total << " averaged predictions name the true action.\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace anchoring::cli
+
+namespace anchoring::cli {
+
+// anchord evaluate online-actions [--scenarios N] [--seed S] [--model-files M]:
+// online recognition as the daemon runs it, on N simulated scenarios
+// (cycling pour, stir, put, grate, slice; seeds S, S + 1, ... per action),
+// scored against the scenario's action (pipeline::EvaluateOnlineRecognition).
+// The model is the built-in one (cached in the data directory; its
+// scenarios start at seed 1001, unseen here) unless --model-files names one.
+int RunOnlineActionsEvaluation(const po::variables_map& vm) {
+  const int scenarios = vm["scenarios"].as<int>();
+  if (scenarios < 1 || scenarios > 10000)
+    return UsageError("evaluate", "--scenarios must be in [1, 10000], not " + std::to_string(scenarios));
+  Result<std::uint64_t> seed = ParseSeed(vm["seed"].as<std::string>());
+  if (!seed.ok()) return UsageError("evaluate", seed.status().message());
+  const std::string data_dir = DefaultDataDir();
+  pipeline::ActionDatasetOptions options;
+  options.first_seed = *seed;
+  options.threads = 2;
+  options.counts.clear();
+  for (int i = 0; i < scenarios; ++i) ++options.counts[pipeline::ActionClasses()[i % 5]];
+  Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =
+      pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(data_dir), options.perceiver.segmenter);
+  if (!classifier.ok()) {
+    std::cerr << "anchord evaluate: " << classifier.status().message() << "\n";
+    return kExitFailure;
+  }
+  options.classifier = *classifier;
+  std::shared_ptr<const learning::LoadedModel> model;
+  if (vm.count("model-files")) {
+    Result<learning::LoadedModel> m = learning::LoadModel(vm["model-files"].as<std::string>());
+    if (!m.ok()) {
+      std::cerr << "anchord evaluate: " << m.status().message() << "\n";
+      return kExitFailure;
+    }
+    model = std::make_shared<const learning::LoadedModel>(std::move(m).value());
+  } else {
+    pipeline::BuiltinActionModelOptions builtin;
+    builtin.dataset.classifier = *classifier;
+    builtin.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+    Result<std::shared_ptr<const learning::LoadedModel>> m =
+        pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir), builtin);
+    if (!m.ok()) {
+      std::cerr << "anchord evaluate: " << m.status().message() << "\n";
+      return kExitFailure;
+    }
+    model = *m;
+  }
+  options.on_scenario = [](int i, int n, const std::string& name, std::uint64_t s, bool recognised) {
+    std::cerr << "\r[" << i + 1 << "/" << n << "] " << name << " seed " << s << (recognised ? "" : " (pair not recognised)")
+              << "          " << std::flush;
+  };
+  Result<std::vector<pipeline::OnlineRecognitionResult>> results = pipeline::EvaluateOnlineRecognition(options, model);
+  std::cerr << "\n";
+  if (!results.ok()) {
+    std::cerr << "anchord evaluate: " << results.status().message() << "\n";
+    return kExitFailure;
+  }
+  int with_truth = 0, recognised = 0, correct = 0, pairs = 0;
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  std::ostringstream md;
+  md << "| scenario | seed | true pair | recognised as | p | samples | pairs started |\n|---|---|---|---|---|---|---|\n";
+  for (const pipeline::OnlineRecognitionResult& r : *results) {
+    with_truth += r.truth_pair;
+    recognised += r.recognised;
+    correct += r.recognised && r.predicted == r.scenario;
+    pairs += r.pairs;
+    list.push_back({{"scenario", r.scenario}, {"seed", r.seed}, {"truth_pair", r.truth_pair},
+                    {"anchors", {r.anchor_a, r.anchor_b}}, {"recognised", r.recognised},
+                    {"predicted", r.predicted}, {"probability", r.probability}, {"samples", r.samples},
+                    {"pairs", r.pairs}});
+    char row[256];
+    std::snprintf(row, sizeof row, "| %s | %llu | %s | %s | %.2f | %d | %d |\n", r.scenario.c_str(),
+                  static_cast<unsigned long long>(r.seed),
+                  r.truth_pair ? (r.anchor_a + " + " + r.anchor_b).c_str() : "(no two anchors)",
+                  r.recognised ? r.predicted.c_str() : "(not paired)", r.probability, r.samples, r.pairs);
+    md << row;
+  }
+  const int n = static_cast<int>(results->size());
+  if (vm.count("json")) {
+    std::cout << nlohmann::ordered_json{{"evaluate", "online-actions"}, {"model", model->model->kind()},
+                                        {"scenarios", n}, {"with_true_pair", with_truth}, {"recognised", recognised},
+                                        {"correct", correct}, {"pairs_per_scenario", n ? double(pairs) / n : 0.0},
+                                        {"results", list}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << md.str() << "\n"
+              << correct << " of " << n << " scenarios recognised with their true action (" << recognised
+              << " had their true pair recognised, " << with_truth << " had it anchored); "
+              << (n ? double(pairs) / n : 0.0) << " pairs started per scenario.\n";
   }
   return kExitOk;
 }

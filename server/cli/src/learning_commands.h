@@ -37,6 +37,7 @@ Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& epi
 int RunLearningEvaluation(const po::variables_map& flags);
 int RunRealActionsEvaluation(const po::variables_map& flags);
 int RunComplexityEvaluation(const po::variables_map& flags);
+int RunOnlineActionsEvaluation(const po::variables_map& flags);
 
 }  // namespace anchoring::cli
 

@@ -105,6 +105,9 @@ TEST(RecognizerEventsTest, APairIsAnnouncedThenEndsWhenBothAreStill) {
         ASSERT_TRUE(e.pair.end.has_value());
         EXPECT_GT(*e.pair.end, 4.0 + 2.0 - 0.1) << "2 s after the spoon stopped";
         EXPECT_LT(*e.pair.end, 4.0 + 3.0 + 0.1);
+        // Samples from 1 s after the spoon's last move on are not averaged.
+        EXPECT_LT(e.pair.averaged, e.pair.samples - 15) << "the still tail is left out of the mean";
+        EXPECT_GT(e.pair.averaged, 30) << "the 3 s of stirring are in it";
       }
       events.push_back(std::move(e));
     }
@@ -145,6 +148,22 @@ TEST(RecognizerEventsTest, AnAnchorThatDisappearsEndsItsPair) {
     }
   }
   EXPECT_TRUE(ended);
+}
+
+TEST(MovingSamplesTest, TheBatchRuleFlagsTheStirAndNotTheStillnessAroundIt) {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3f> p;
+  for (int k = 0; k <= static_cast<int>(8.0 * kFps); ++k) {
+    t.push_back(k / kFps);
+    p.push_back(Spoon(t.back()));
+  }
+  const std::vector<bool> moving = MovingSamples(t, p);
+  ASSERT_EQ(moving.size(), t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] < 1.0) EXPECT_FALSE(moving[k]) << t[k];
+    if (t[k] > 1.5 && t[k] < 4.0) EXPECT_TRUE(moving[k]) << t[k];
+    if (t[k] > 5.05) EXPECT_FALSE(moving[k]) << t[k] << ": a second after the last move, still";
+  }
 }
 
 }  // namespace

@@ -6,17 +6,20 @@
 // from the resampled samples, normalised with the model's own statistics.
 //
 // Decisions (the paper segments its episodes by hand; online, we choose):
-// - An anchor moves when it is more than `move_threshold_m` from where it was
-//   `move_window_s` earlier. Its pair starts at the oldest sample of that
-//   window, so the onset of the motion is in the pair's first samples.
+// - An anchor moves when it is more than `move_threshold_m` from any of its
+//   positions in the last `move_window_s` (a circling spoon comes back near
+//   where it was, but not everywhere). Its pair starts at the oldest sample
+//   of that window, so the onset of the motion is in the pair's first samples.
 // - Its partners are the other anchors (not of an ignored category, such as
 //   the hand) within `pair_radius_m` of it then, nearest first, while fewer
 //   than `max_pairs` pairs are live.
 // - A pair ends when neither anchor has moved for `end_after_still_s`, or one
 //   of them has been absent from the input that long.
 // - The pair's action is the arg-max of its per-sample probabilities averaged
-//   over the samples so far (the paper's action averaging, §4.3); it is
-//   announced once `min_samples` samples are in.
+//   over the samples so far (the paper's action averaging, §4.3), leaving out
+//   the samples taken while neither anchor moved: the still tail before a
+//   pair ends is not part of the action, and the models never saw one in
+//   training. It is announced once `min_samples` samples are in.
 //
 // Inputs:  Update(t, objects) per frame, t in seconds, increasing; positions
 //          in a frame whose z axis is up (the table frame), metres.
@@ -62,8 +65,9 @@ struct PairRecognition {
   double start = 0, last = 0;   // seconds: the first sample, the last input
   std::optional<double> end;    // set when the pair has ended
   int samples = 0;              // model samples so far
+  int averaged = 0;             // of those, the ones in `mean` (taken while an anchor moved)
   Eigen::VectorXf current;      // the last sample's class probabilities
-  Eigen::VectorXf mean;         // their average over the samples so far
+  Eigen::VectorXf mean;         // their average over the `averaged` samples
   int label() const;            // arg-max of mean; -1 before the first sample
 };
 
@@ -73,6 +77,12 @@ struct RecognizerEvent {
   PairRecognition pair;  // as it is at the event
 };
 const char* RecognizerEventName(RecognizerEvent::Kind kind);  // "start", "change", "end"
+
+/// The recogniser's motion rule in batch form, for data sets cut as the
+/// recogniser cuts them: whether one anchor moves at each of its samples
+/// (t increasing, seconds).
+std::vector<bool> MovingSamples(const std::vector<double>& t, const std::vector<Eigen::Vector3f>& positions,
+                                const RecognizerOptions& options = {});
 
 class ActionRecognizer {
  public:
@@ -103,6 +113,7 @@ class ActionRecognizer {
     double next_sample = 0;             // the time of the next model sample
     std::optional<Eigen::Matrix<float, 6, 1>> prev_pos, prev_vel;
     int announced = -1;                 // the label last announced
+    bool moving = true;                 // an anchor moved within move_window_s (samples count in the mean)
   };
   void Feed(Pair& pair, double t, const Eigen::Vector3f& a, const Eigen::Vector3f& b);
   void Sample(Pair& pair, const Eigen::Matrix<float, 6, 1>& pos);

@@ -27,6 +27,7 @@
 #include "anchoring/core/status.h"
 #include "anchoring/learning/experiment.h"
 #include "anchoring/learning/preprocess.h"
+#include "anchoring/learning/recognizer.h"
 #include "anchoring/perception/classifier.h"
 #include "anchoring/perception/perceiver.h"
 
@@ -60,6 +61,14 @@ struct ActionDatasetOptions {
   std::function<void(int index, int count, const std::string& scenario, std::uint64_t seed, bool kept)> on_scenario;
   /// Scenarios run at once, one thread each; the data set does not depend on it.
   int threads = 1;
+  /// Which part of a scenario an episode is. kActionWindow: the scenario's
+  /// action (the paper's hand-cut recordings; Table 1). kMotion: as online
+  /// recognition cuts it (learning::MovingSamples on the two anchors): from a
+  /// second before either first moves to when both last moved, approach and
+  /// transport included; the built-in model learns from these, since the
+  /// daemon recognises such segments.
+  enum class Segment { kActionWindow, kMotion };
+  Segment segment = Segment::kActionWindow;
   /// Checked every frame: the build then returns Cancelled.
   std::stop_token stop;
 };
@@ -73,6 +82,28 @@ Result<std::vector<learning::LabelledTrajectory>> Labelled(const std::vector<Act
 /// Builds the data set (fewer episodes of an action than asked when even
 /// the last attempt finds none; on_scenario reports each).
 Result<std::vector<ActionEpisode>> BuildActionDataset(const ActionDatasetOptions& options);
+
+/// Online recognition scored on simulated scenarios (counts[action] of each,
+/// seeds first_seed, first_seed + 1, ...; no retries): each scenario runs
+/// through perception and anchoring with an ActionRecognizer fed every frame
+/// as the daemon feeds its own. The scenario's true pair is chosen as the
+/// data set chooses it; its recognition is the pair of those two anchors
+/// (either order) with the most samples, and its action the averaged one at
+/// the end.
+struct OnlineRecognitionResult {
+  std::string scenario;  // the true action
+  std::uint64_t seed = 0;
+  bool truth_pair = false;  // the two objects got two anchors
+  std::string anchor_a, anchor_b;
+  bool recognised = false;  // the recogniser paired those two anchors
+  std::string predicted;
+  double probability = 0;
+  int samples = 0;
+  int pairs = 0;  // every pair the recogniser started in the scenario
+};
+Result<std::vector<OnlineRecognitionResult>> EvaluateOnlineRecognition(
+    const ActionDatasetOptions& options, std::shared_ptr<const learning::LoadedModel> model,
+    const learning::RecognizerOptions& recognizer = {});
 
 /// One JSON file: {"format": "anchord-action-dataset", "version": 1, "episodes": [...]}.
 Status SaveActionDataset(const std::vector<ActionEpisode>& episodes, const std::filesystem::path& path);

@@ -3,7 +3,10 @@
 // box). It is an LSTM on pos+vel, trained by the paper's protocol (random
 // 80/10/10 split of the rotated episodes, early stopping on validation) on
 // the action data set of the simulated kitchen run through the full pipeline
-// (action_dataset.h, the paper's counts), and cached as a model file.
+// (action_dataset.h, the paper's counts), its episodes cut as online
+// recognition cuts them (Segment::kMotion: the daemon recognises whole
+// manipulations, not the paper's hand-cut actions), and cached as a model
+// file. The file name carries a version: builtin_actions-v2.json.
 //
 // Its scenarios start at seed 1001, so that the simulated kitchen the daemon
 // plays by default (seeds 1, 2, ...) and the tests' scenarios are unseen.
@@ -30,6 +33,7 @@ struct BuiltinActionModelOptions {
   BuiltinActionModelOptions() {
     dataset.first_seed = 1001;
     dataset.threads = 2;
+    dataset.segment = ActionDatasetOptions::Segment::kMotion;
   }
 };
 

@@ -76,6 +76,7 @@ struct RecognizedAction {
   Time start{}, last{};
   std::optional<Time> end;
   int samples = 0;
+  int averaged = 0;  // the samples in `mean`: those taken while an anchor moved
   std::vector<std::pair<std::string, double>> current;  // the last sample's probability per class
   std::vector<std::pair<std::string, double>> mean;     // averaged over the samples so far
   std::string action;                                   // arg-max of mean; "" before the first sample

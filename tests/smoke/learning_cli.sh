@@ -45,6 +45,7 @@ expect_exit 2 "split: 'odd'" train --data "$dir/tiny.json" --split odd --out "$d
 expect_exit 2 "model: lstm has no order to set" train --data "$dir/tiny.json" --model lstm --order 5 --out "$dir/m.json"
 expect_exit 1 "dataset: no file $dir/none.json" train --data "$dir/none.json" --out "$dir/m.json"
 expect_exit 1 "$dir/broken.json" train --data "$dir/broken.json" --out "$dir/m.json"
+expect_exit 2 "--segment 'diagonal' is not action-window or motion" dataset build --out "$dir/d.json" --segment diagonal
 expect_exit 2 "unknown evaluation 'vibes'" evaluate vibes
 expect_exit 2 "--models: 'svm'" evaluate complexity --data "$dir/tiny.json" --models svm
 expect_exit 2 "real-actions needs --take" evaluate real-actions --model-files "$dir/m.json"

@@ -24,7 +24,11 @@ po::options_description DatasetFlags() {
       ("put", po::value<int>()->default_value(5), "put episodes")
       ("stir", po::value<int>()->default_value(6), "stir episodes")
       ("grate", po::value<int>()->default_value(4), "grate episodes")
-      ("slice", po::value<int>()->default_value(9), "slice episodes");
+      ("slice", po::value<int>()->default_value(9), "slice episodes")
+      ("segment", po::value<std::string>()->default_value("action-window"),
+       "each episode is the scenario's action-window (the paper's, Table 1) or its motion (as online recognition "
+       "cuts it; the built-in model's)")
+      ("threads", po::value<int>()->default_value(2), "scenarios run at once (the data set does not depend on it)");
   return d;
 }
 
@@ -41,6 +45,12 @@ int RunDataset(const po::variables_map& vm) {
   Result<std::uint64_t> seed = ParseSeed(vm["seed"].as<std::string>());
   if (!seed.ok()) return UsageError("dataset", seed.status().message());
   options.first_seed = *seed;
+  const std::string segment = vm["segment"].as<std::string>();
+  if (segment == "motion") options.segment = pipeline::ActionDatasetOptions::Segment::kMotion;
+  else if (segment != "action-window")
+    return UsageError("dataset", "--segment '" + segment + "' is not action-window or motion");
+  options.threads = vm["threads"].as<int>();
+  if (options.threads < 1 || options.threads > 64) return UsageError("dataset", "--threads must be in [1, 64]");
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier = pipeline::LoadOrTrainBuiltinClassifier(
       BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
   if (!classifier.ok()) {

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# A first start: the built-in action model is not cached, so serve trains it
+# in the background while the daemon runs. Health and /actions say
+# "loading", and SIGTERM still stops anchord within a second (the data set
+# build stops at its next frame).
+ANCHORD=$1
+. "$(dirname "$0")/lib.sh"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+log=$dir/log
+start_daemon "$log" --source sim --data-dir "$dir" --classifier none --db ""
+sleep 2
+health=$(curl -sf "http://127.0.0.1:$PORT/api/v1/health") || fail "no health"
+jq -e '.action_model == "loading" and .source_state == "running"' <<<"$health" >/dev/null || fail "health: $health"
+actions=$(curl -sf "http://127.0.0.1:$PORT/api/v1/actions") || fail "no actions"
+jq -e '.model.state == "loading" and .live == [] and .finished == []' <<<"$actions" >/dev/null || fail "actions: $actions"
+grep -q "action model: building the data set" "$log" || fail "the log does not say the model is being built"
+echo "ok: the action model is loading while the daemon serves"
+stop_daemon TERM
+[ ! -e "$dir/models/builtin_actions-v2.json" ] || fail "a stopped build left a model file"

@@ -180,6 +180,38 @@ TEST_F(StoreTest, NewerSchemaIsRefused) {
   EXPECT_NE(s.message().find("9999"), std::string::npos);
 }
 
+TEST_F(StoreTest, AVersion1DatabaseMigratesKeepingItsEventsAndTakesActionEvents) {
+  // A database as the first release left it: migration 1 only, one event.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  const std::string v1 = Migrations().front().second +
+                         "CREATE TABLE schema_migrations (version INTEGER PRIMARY KEY, applied_at INTEGER NOT NULL);"
+                         "INSERT INTO schema_migrations VALUES (1, 0);"
+                         "INSERT INTO events (t, kind, anchor_id, details) VALUES (5000000, 'acquire', 'bowl-1', '{}');";
+  ASSERT_EQ(sqlite3_exec(db, v1.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+  sqlite3_close(db);
+  std::unique_ptr<Store> store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(store->schema_version(), 2);
+  anchors::AnchorDelta delta;
+  delta.stamp = TimeFromSeconds(6);
+  anchors::AnchorEvent action;
+  action.kind = anchors::EventKind::kAction;
+  action.anchor_id = AnchorId("whisk-1");
+  action.stamp = TimeFromSeconds(6);
+  action.details = {{"phase", "start"}, {"action", "stir"}, {"with", "bowl-1"}};
+  delta.events.push_back(action);
+  store->Append(delta);
+  ASSERT_TRUE(store->Flush().ok());
+  Result<std::vector<EventRecord>> events = store->Events({});
+  ASSERT_TRUE(events.ok()) << events.status();
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ((*events)[0].event.kind, anchors::EventKind::kAcquire);
+  EXPECT_EQ((*events)[0].event.anchor_id, AnchorId("bowl-1"));
+  EXPECT_EQ((*events)[1].event.kind, anchors::EventKind::kAction);
+  EXPECT_EQ((*events)[1].event.details.at("with"), "bowl-1");
+}
+
 TEST_F(StoreTest, UnwritableLocationIsUnavailable) {
   EXPECT_EQ(Store::Open("/nonexistent/dir/anchord.db").status().code(), StatusCode::kUnavailable);
 }

@@ -1,7 +1,7 @@
 # history: the SQLite record of anchors, samples, events, sentences and
 # episodes; migrations from schema/sql are compiled in.
-# Depends on: core, anchors (PUBLIC: AnchorDelta in the API). SQLite and
-# nlohmann-json are PRIVATE.
+# Depends on: core, anchors (PUBLIC: AnchorDelta in the API); storage (SQLite)
+# and nlohmann-json PRIVATE.
 set(ANCHORING_MIGRATIONS 0001_init.sql 0002_action_events.sql)
 
 # Embed the migrations, so the installed binary needs no source tree.
@@ -30,6 +30,6 @@ const std::vector<std::pair<int, std::string>>& Migrations() {
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${migration_files})
 
 anchoring_add_library(history
-  SRCS    src/sqlite.cc src/store.cc ${migrations_cc}
+  SRCS    src/store.cc ${migrations_cc}
   PUBLIC  anchoring::core anchoring::anchors
-  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)
+  PRIVATE anchoring::storage nlohmann_json::nlohmann_json)

@@ -9,9 +9,13 @@
 #include <unordered_map>
 
 #include "anchoring/core/log.h"
-#include "sqlite.h"
+#include "anchoring/storage/sqlite.h"
 
 namespace anchoring::history {
+
+using storage::Database;
+using storage::SqliteError;
+using storage::Statement;
 
 namespace {
 

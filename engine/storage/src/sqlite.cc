@@ -1,6 +1,6 @@
-#include "sqlite.h"
+#include "anchoring/storage/sqlite.h"
 
-namespace anchoring::history {
+namespace anchoring::storage {
 
 Status SqliteError(int code, sqlite3* db, std::string_view what) {
   const std::string detail = db ? sqlite3_errmsg(db) : sqlite3_errstr(code);
@@ -69,4 +69,4 @@ Status Statement::Run() {
   return status;
 }
 
-}  // namespace anchoring::history
+}  // namespace anchoring::storage

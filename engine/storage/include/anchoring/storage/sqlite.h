@@ -1,7 +1,8 @@
-// Thin RAII over the SQLite C API, private to history: a connection, a
-// prepared statement, and the one translation of SQLite result codes.
-#ifndef ANCHORING_HISTORY_SRC_SQLITE_H_
-#define ANCHORING_HISTORY_SRC_SQLITE_H_
+// Thin RAII over the SQLite C API, for the modules that keep tables in the
+// daemon's database (history, affordance): a connection, a prepared
+// statement, and the one translation of SQLite result codes.
+#ifndef ANCHORING_STORAGE_SQLITE_H_
+#define ANCHORING_STORAGE_SQLITE_H_
 
 #include <sqlite3.h>
 
@@ -11,7 +12,7 @@
 
 #include "anchoring/core/status.h"
 
-namespace anchoring::history {
+namespace anchoring::storage {
 
 /// SQLITE_BUSY/LOCKED -> kUnavailable, CORRUPT/NOTADB -> kDataLoss,
 /// CONSTRAINT -> kFailedPrecondition, CANTOPEN/PERM/READONLY -> kUnavailable,
@@ -70,6 +71,6 @@ class Statement {
   sqlite3_stmt* stmt_ = nullptr;
 };
 
-}  // namespace anchoring::history
+}  // namespace anchoring::storage
 
-#endif  // ANCHORING_HISTORY_SRC_SQLITE_H_
+#endif  // ANCHORING_STORAGE_SQLITE_H_

@@ -1,0 +1,1 @@
+anchoring_add_test(affordance_knowledge_base_test SRCS knowledge_base_test.cc DEPS anchoring::affordance LABEL unit)

@@ -147,6 +147,24 @@ nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& r) {
           {"current", probabilities(r.current)}};
 }
 
+nlohmann::json ConceptNetEdgeJson(const affordance::Edge& e) {
+  auto node = [](const std::string& uri, const std::string& label) {
+    const std::string concept_uri = affordance::ConceptUri(uri);
+    const std::string language = concept_uri.size() > 3 ? concept_uri.substr(3, concept_uri.find('/', 3) - 3) : "";
+    return nlohmann::json{{"@id", uri}, {"@type", "Node"}, {"label", label}, {"language", language},
+                          {"term", concept_uri}};
+  };
+  return {{"@id", e.uri},
+          {"@type", "Edge"},
+          {"rel", {{"@id", e.rel}, {"@type", "Relation"}, {"label", e.rel.substr(e.rel.rfind('/') + 1)}}},
+          {"start", node(e.start, e.start_label)},
+          {"end", node(e.end, e.end_label)},
+          {"weight", e.weight},
+          {"surfaceText", e.surface_text.empty() ? nlohmann::json() : nlohmann::json(e.surface_text)},
+          {"dataset", e.dataset},
+          {"license", e.license}};
+}
+
 nlohmann::json ActionsJson(const pipeline::ActionsSnapshot& s) {
   nlohmann::json model = {{"state", pipeline::ActionModelStateName(s.model_state)},
                           {"kind", s.model_kind.empty() ? nlohmann::json() : nlohmann::json(s.model_kind)},

@@ -47,6 +47,9 @@ nlohmann::json EventJson(const history::EventRecord& record);
 nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& action);
 /// {"model": {"state", "kind", "classes"[, "error"]}, "table_frame", "live": [...], "finished": [newest first]}
 nlohmann::json ActionsJson(const pipeline::ActionsSnapshot& snapshot);
+/// An edge in ConceptNet 5's own JSON-LD shape: {"@id", "@type": "Edge", "rel": {"@id", "label"},
+/// "start" and "end": {"@id", "label", "language", "term"}, "weight", "surfaceText", "dataset", "license"}.
+nlohmann::json ConceptNetEdgeJson(const affordance::Edge& edge);
 
 }  // namespace anchoring::server
 

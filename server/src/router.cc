@@ -80,6 +80,13 @@ Status ParseTarget(std::string_view target, std::string& path, std::map<std::str
 }
 
 void Router::Add(std::string method, std::string pattern, Handler handler) {
+  AddWithHeaders(std::move(method), std::move(pattern), [handler = std::move(handler)](const ApiRequest& r) -> Result<Reply> {
+    ANCHORING_ASSIGN_OR_RETURN(nlohmann::json body, handler(r));
+    return Reply{std::move(body), {}};
+  });
+}
+
+void Router::AddWithHeaders(std::string method, std::string pattern, ReplyHandler handler) {
   routes_.push_back({std::move(method), SplitPath(pattern), std::move(handler)});
 }
 
@@ -123,10 +130,11 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
     }
     request.params = std::move(params);
     try {
-      Result<nlohmann::json> result = route.handler(request);
+      Result<Reply> result = route.handler(request);
       if (!result.ok()) return ErrorResponse(result.status(), request.request_id);
       ApiResponse response;
-      response.body = result->dump();
+      response.body = result->body.dump();
+      response.headers = std::move(result->headers);
       return response;
     } catch (const std::exception& e) {
       LOG_ERROR << "request " << request.request_id << " " << request.method << " " << request.path

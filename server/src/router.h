@@ -38,6 +38,14 @@ struct ApiResponse {
 
 using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
 
+/// A body with response headers, for the handlers that set some (such as
+/// the ConceptNet proxy's X-Anchord-Source).
+struct Reply {
+  nlohmann::json body;
+  std::vector<std::pair<std::string, std::string>> headers;
+};
+using ReplyHandler = std::function<Result<Reply>(const ApiRequest&)>;
+
 /// Splits "/a/b?x=1&y=%20" into a decoded path and query. kInvalidArgument for
 /// bad percent-encoding, a NUL, or a ".." segment (no path escapes anywhere).
 Status ParseTarget(std::string_view target, std::string& path, std::map<std::string, std::string>& query);
@@ -45,6 +53,7 @@ Status ParseTarget(std::string_view target, std::string& path, std::map<std::str
 class Router {
  public:
   void Add(std::string method, std::string pattern, Handler handler);
+  void AddWithHeaders(std::string method, std::string pattern, ReplyHandler handler);
 
   /// True when some route's pattern matches `path` (any method).
   bool Matches(const std::string& path) const;
@@ -59,7 +68,7 @@ class Router {
   struct Route {
     std::string method;
     std::vector<std::string> segments;  // "{name}" marks a capture
-    Handler handler;
+    ReplyHandler handler;
   };
   static bool Match(const Route& route, const std::vector<std::string>& segments,
                     std::map<std::string, std::string>* params);

@@ -12,6 +12,11 @@ void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptio
              [&engine](const ApiRequest& r) { return GetAnchorHistory(r, engine); });
   router.Add("GET", "/api/v1/events", [&engine](const ApiRequest& r) { return ListEvents(r, engine); });
   router.Add("GET", "/api/v1/actions", [&engine](const ApiRequest& r) { return ListActions(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/affordances", [&engine](const ApiRequest& r) { return GetAffordance(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/conceptnet/query",
+                        [&engine](const ApiRequest& r) { return ConceptNetQuery(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/conceptnet/c/{language}/{term}",
+                        [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
 }
 
 }  // namespace anchoring::server

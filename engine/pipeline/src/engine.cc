@@ -43,7 +43,12 @@ Result<std::unique_ptr<Engine>> Engine::Open(std::unique_ptr<sensor::FrameSource
   if (!options.db_path.empty()) {
     ANCHORING_ASSIGN_OR_RETURN(store, history::Store::Open(options.db_path, options.store));
   }
+  std::unique_ptr<affordance::KnowledgeBase> conceptnet;
+  if (!options.conceptnet_db.empty()) {
+    ANCHORING_ASSIGN_OR_RETURN(conceptnet, affordance::KnowledgeBase::Open(options.conceptnet_db));
+  }
   auto engine = std::unique_ptr<Engine>(new Engine(std::move(source), options, clock, std::move(store)));
+  engine->conceptnet_ = std::move(conceptnet);
   if (engine->store_) {
     // Continue where the last run stopped: same anchors (as lost until seen
     // again), same symbol counters.
@@ -324,6 +329,27 @@ Result<std::vector<history::EventRecord>> Engine::Events(const history::EventQue
 }
 
 Status Engine::FlushHistory() { return store_ ? store_->Flush() : OkStatus(); }
+
+Status Engine::ConceptNetReady() const {
+  if (!conceptnet_)
+    return FailedPreconditionError("anchord keeps no ConceptNet knowledge base in this run (start it with --db)");
+  ANCHORING_ASSIGN_OR_RETURN(std::uint64_t edges, conceptnet_->EdgeCount());
+  if (edges == 0)
+    return UnavailableError("the offline ConceptNet base in " + options_.conceptnet_db +
+                            " is empty: import ConceptNet's assertions dump with 'anchord conceptnet import FILE --db " +
+                            options_.conceptnet_db + "'");
+  return OkStatus();
+}
+
+Result<affordance::Affordance> Engine::Affords(const std::string& concept_term, const std::string& action) const {
+  ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
+  return conceptnet_->Affords(concept_term, action);
+}
+
+Result<std::vector<affordance::Edge>> Engine::ConceptNetQuery(const affordance::EdgeQuery& query) const {
+  ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
+  return conceptnet_->Query(query);
+}
 
 void Engine::LogStats(std::stop_token stop) {
   SystemClock wall;

@@ -25,6 +25,9 @@ const std::vector<Command>& Commands() {
       {"train", "train an action model (hmm, crbm, lstm) on a data set and save it", &TrainFlags, &RunTrain},
       {"models", "make sure the built-in classifier and action model are cached, training what is missing",
        &ModelsFlags, &RunModels},
+      {"conceptnet", "the offline ConceptNet base: conceptnet import FILE|DIR, affords CONCEPT ACTION, "
+                     "top ACTION, query --node /c/en/TERM",
+       &ConceptNetFlags, &RunConceptNet, "args", -1},
   };
   return kCommands;
 }
@@ -82,7 +85,7 @@ int Main(int argc, char** argv) {
     }
     po::variables_map vm;
     po::positional_options_description positional;
-    if (command.positional != nullptr) positional.add(command.positional, 1);
+    if (command.positional != nullptr) positional.add(command.positional, command.positional_count);
     if (Status s = ParseFlags(args, desc, vm, command.positional ? &positional : nullptr); !s.ok())
       return UsageError(command.name, s.message());
     return command.run(vm);

@@ -20,6 +20,7 @@ struct Command {
   po::options_description (*flags)();
   int (*run)(const po::variables_map& flags);
   const char* positional = nullptr;  // the option a bare argument fills (bench's WHAT), if any
+  int positional_count = 1;          // how many bare arguments it takes (-1: any)
 };
 
 /// Every command, in the order --help lists them.
@@ -48,6 +49,9 @@ int RunDataset(const po::variables_map& flags);
 
 po::options_description ModelsFlags();
 int RunModels(const po::variables_map& flags);
+
+po::options_description ConceptNetFlags();
+int RunConceptNet(const po::variables_map& flags);
 
 /// The benchmarks of `anchord bench WHAT`, one file each.
 int RunPerceptionBench(const po::variables_map& flags);

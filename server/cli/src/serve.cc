@@ -191,6 +191,7 @@ int RunServe(const po::variables_map& vm) {
   pipeline::EngineOptions engine_options;
   engine_options.playback = config.playback;
   engine_options.db_path = config.db;
+  engine_options.conceptnet_db = config.db;  // the offline ConceptNet base shares the history's file
   engine_options.perceiver.track = config.track;
   if (config.classifier == "builtin") {
     const std::filesystem::path model = BuiltinClassifierPath(config.data_dir);

@@ -26,6 +26,13 @@ Result<nlohmann::json> ListEvents(const ApiRequest& request, const pipeline::Eng
 /// GET /api/v1/actions (?anchor_id= keeps the actions that anchor takes part in)
 Result<nlohmann::json> ListActions(const ApiRequest& request, const pipeline::Engine& engine);
 
+/// GET /api/v1/affordances?concept=wooden_spoon&action=stir (the offline base)
+Result<Reply> GetAffordance(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/conceptnet/query?start=&end=&rel=&node=&other=&limit= and
+/// /api/v1/conceptnet/c/{language}/{term}: ConceptNet's own answers, from the offline base.
+Result<Reply> ConceptNetQuery(const ApiRequest& request, const pipeline::Engine& engine);
+Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& engine);
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);
 

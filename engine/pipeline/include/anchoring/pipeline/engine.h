@@ -23,6 +23,7 @@
 #include <string>
 #include <thread>
 
+#include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
@@ -61,6 +62,9 @@ struct EngineOptions {
   /// detections never do): the plane through the camera with this normal;
   /// the default is a level camera's up, -y (y points down in the image).
   Eigen::Vector4f fallback_table_plane = Eigen::Vector4f(0, -1, 0, 0);
+  /// The offline ConceptNet knowledge base (affordance/knowledge_base.h),
+  /// usually the history's own database file; empty keeps none.
+  std::string conceptnet_db;
 };
 
 /// The action model's state: none configured, being made (loaded or
@@ -153,6 +157,11 @@ class Engine {
   /// Waits until the history has committed everything so far.
   Status FlushHistory();
 
+  // The offline ConceptNet base (paper §4.4). kFailedPrecondition without
+  // one; kUnavailable while it holds no edge (nothing imported yet).
+  Result<affordance::Affordance> Affords(const std::string& concept_term, const std::string& action) const;
+  Result<std::vector<affordance::Edge>> ConceptNetQuery(const affordance::EdgeQuery& query) const;
+
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
          std::unique_ptr<history::Store> store);
@@ -170,6 +179,8 @@ class Engine {
   Clock& clock_;
   sensor::Player player_;
   std::unique_ptr<history::Store> store_;  // null without history
+  std::unique_ptr<affordance::KnowledgeBase> conceptnet_;  // null without one
+  Status ConceptNetReady() const;
   perception::Perceiver perceiver_;        // pipeline thread only
   anchors::Anchorer anchorer_;             // pipeline thread only
   mutable std::mutex snapshot_mutex_;      // guards snapshot_ (the pointer, not the set)

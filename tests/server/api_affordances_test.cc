@@ -1,0 +1,123 @@
+// GET /api/v1/affordances and the ConceptNet proxy through the real server,
+// from the offline base in the daemon's real SQLite file, loaded with the
+// real ConceptNet edges of ../shared/data/conceptnet (the paper's Table 3
+// question: what affords stir?).
+#include "anchoring/server/server.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "anchoring/affordance/knowledge_base.h"
+#include "anchoring/client/client.h"
+#include "anchoring/testing/data.h"
+
+namespace anchoring::server {
+namespace {
+
+using nlohmann::json;
+
+class NoFrames final : public sensor::FrameSource {
+ public:
+  Status Open() override { return OkStatus(); }
+  Result<Frame> Next() override { return OutOfRangeError("end"); }
+  std::string description() const override { return "none"; }
+};
+
+class AffordancesApiTest : public ::testing::Test {
+ protected:
+  void Start(bool import) {
+    dir_ = std::filesystem::temp_directory_path() / ("anchord_api_affordances_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    const std::string db = (dir_ / "anchord.db").string();
+    if (import) {
+      auto kb = affordance::KnowledgeBase::Open(db);
+      ASSERT_TRUE(kb.ok()) << kb.status();
+      ASSERT_TRUE((*kb)->Import(folder_).ok());
+    }
+    pipeline::EngineOptions options;
+    options.log_stats = false;
+    options.db_path = db;
+    options.conceptnet_db = db;
+    auto engine = pipeline::Engine::Open(std::make_unique<NoFrames>(), options, clock_);
+    ASSERT_TRUE(engine.ok()) << engine.status();
+    engine_ = std::move(engine).value();
+    ServerOptions server_options;
+    server_options.port = 0;
+    server_ = std::make_unique<Server>(server_options, *engine_);
+    ASSERT_TRUE(server_->Start().ok());
+    client_ = std::make_unique<client::Client>("127.0.0.1", server_->port());
+  }
+  void TearDown() override {
+    if (server_) server_->Stop();
+    engine_.reset();
+    if (!dir_.empty()) std::filesystem::remove_all(dir_);
+  }
+  client::Response Get(const std::string& target, int want_status = 200) {
+    Result<client::Response> r = client_->Get(target);
+    EXPECT_TRUE(r.ok()) << r.status();
+    if (!r.ok()) return {};
+    EXPECT_EQ(r->status, want_status) << target << ": " << r->body;
+    return *r;
+  }
+
+  std::filesystem::path folder_;
+  FakeClock clock_;
+  std::filesystem::path dir_;
+  std::unique_ptr<pipeline::Engine> engine_;
+  std::unique_ptr<Server> server_;
+  std::unique_ptr<client::Client> client_;
+};
+
+TEST_F(AffordancesApiTest, SpoonStirsKnifeSlicesNematodeDoesNotFromTheOfflineBase) {
+  ANCHORING_SHARED_DATA_OR_SKIP(folder, "conceptnet/kitchen_robot_kg_requests_output");
+  folder_ = folder;
+  Start(true);
+  const client::Response spoon = Get("/api/v1/affordances?concept=wooden_spoon&action=stir");
+  EXPECT_EQ(spoon.headers.at("x-anchord-source"), "offline");
+  const json a = spoon.json();
+  EXPECT_EQ(a["concept"], "/c/en/wooden_spoon");
+  EXPECT_TRUE(a["affords"].get<bool>()) << a.dump();
+  EXPECT_EQ(a["via"], json({"/c/en/spoon"}));
+  EXPECT_EQ(a["source"], "offline");
+  ASSERT_FALSE(a["edges"].empty());
+  const json& edge = a["edges"][0];
+  EXPECT_EQ(edge["@type"], "Edge");
+  EXPECT_EQ(edge["rel"]["label"], "UsedFor");
+  EXPECT_EQ(edge["start"]["term"], "/c/en/spoon");
+  EXPECT_NE(edge["end"]["label"].get<std::string>().find("stir"), std::string::npos) << edge.dump();
+
+  const json knife = Get("/api/v1/affordances?concept=knife&action=slice").json();
+  EXPECT_TRUE(knife["affords"].get<bool>()) << knife.dump();
+  const json nematode = Get("/api/v1/affordances?concept=nematode&action=stir").json();
+  EXPECT_FALSE(nematode["affords"].get<bool>());
+  EXPECT_EQ(nematode["score"].get<double>(), 0.0);
+  EXPECT_TRUE(nematode["edges"].empty());
+
+  const client::Response query = Get("/api/v1/conceptnet/query?node=/c/en/spoon&rel=UsedFor&limit=3");
+  EXPECT_EQ(query.headers.at("x-anchord-source"), "offline");
+  const json q = query.json();
+  ASSERT_EQ(q["edges"].size(), 3u) << q.dump();
+  for (const json& e : q["edges"]) EXPECT_EQ(e["rel"]["@id"], "/r/UsedFor");
+  EXPECT_GE(q["edges"][0]["weight"].get<double>(), q["edges"][2]["weight"].get<double>()) << "strongest first";
+  const json node = Get("/api/v1/conceptnet/c/en/knife?limit=5").json();
+  EXPECT_EQ(node["@id"], "/c/en/knife");
+  EXPECT_EQ(node["edges"].size(), 5u);
+}
+
+TEST_F(AffordancesApiTest, MissingParametersAreA400AndAnEmptyBaseSaysHowToFillIt) {
+  Start(false);
+  EXPECT_EQ(Get("/api/v1/affordances?action=stir", 400).json()["error"]["details"]["field"], "concept");
+  EXPECT_EQ(Get("/api/v1/affordances?concept=spoon", 400).json()["error"]["details"]["field"], "action");
+  EXPECT_EQ(Get("/api/v1/affordances?concept=spoon&action=stir&mood=happy", 400).json()["error"]["details"]["field"],
+            "mood");
+  EXPECT_EQ(Get("/api/v1/conceptnet/query?node=", 400).json()["error"]["details"]["field"], "node");
+  const json empty = Get("/api/v1/affordances?concept=spoon&action=stir", 503).json();
+  EXPECT_NE(empty["error"]["message"].get<std::string>().find("anchord conceptnet import"), std::string::npos)
+      << empty.dump();
+}
+
+}  // namespace
+}  // namespace anchoring::server

@@ -36,9 +36,9 @@ void PrintEdge(const affordance::Edge& e) {
               e.surface_text.c_str());
 }
 
-void PrintAffordance(const affordance::Affordance& a, bool edges) {
+void PrintAffordance(const affordance::Affordance& a, const std::string& action, bool edges) {
   std::printf("%s %s %s: score %.3f%s\n", a.concept_uri.c_str(), a.affords ? "affords" : "does not afford",
-              a.action_stem.c_str(), a.score, a.via.empty() ? "" : (" (via " + a.via.front() + ")").c_str());
+              action.c_str(), a.score, a.via.empty() ? "" : (" (via " + a.via.front() + ")").c_str());
   if (edges)
     for (const affordance::Edge& e : a.edges) PrintEdge(e);
 }
@@ -87,14 +87,14 @@ int RunConceptNet(const po::variables_map& vm) {
   if (what == "affords") {
     Result<affordance::Affordance> a = (*kb)->Affords(args[1], args[2]);
     if (!a.ok()) return failed(a.status());
-    PrintAffordance(*a, true);
+    PrintAffordance(*a, args[2], true);
     return kExitOk;
   }
   if (what == "top") {
     Result<std::vector<affordance::Affordance>> top = (*kb)->AffordingConcepts(args[1], static_cast<std::size_t>(limit));
     if (!top.ok()) return failed(top.status());
     if (top->empty()) std::printf("no concept in %s affords %s\n", db.c_str(), args[1].c_str());
-    for (const affordance::Affordance& a : *top) PrintAffordance(a, false);
+    for (const affordance::Affordance& a : *top) PrintAffordance(a, args[1], false);
     return kExitOk;
   }
   affordance::EdgeQuery q;

@@ -12,7 +12,7 @@
 #include <random>
 #include <set>
 
-#include "anchoring/client/client.h"
+#include "served_engine.h"
 
 namespace anchoring::server {
 namespace {
@@ -72,46 +72,17 @@ std::shared_ptr<const learning::LoadedModel> SmallModel() {
 class ActionsApiTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("anchord_api_actions_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
     pipeline::EngineOptions options;
     options.playback = {*sensor::Rate::Parse("max"), false};
-    options.log_stats = false;
-    options.db_path = (dir_ / "anchord.db").string();
+    options.db_path = served_.db();
     options.action_model = SmallModel();
-    auto engine = pipeline::Engine::Open(std::make_unique<StirringDetections>(), options, clock_);
-    ASSERT_TRUE(engine.ok()) << engine.status();
-    engine_ = std::move(engine).value();
-    ServerOptions server_options;
-    server_options.port = 0;
-    server_ = std::make_unique<Server>(server_options, *engine_);
-    ASSERT_TRUE(server_->Start().ok());
-    engine_->Start();
-    ASSERT_TRUE(engine_->WaitForSourceEnd(std::chrono::seconds(10)));
-    ASSERT_TRUE(engine_->FlushHistory().ok());
-    client_ = std::make_unique<client::Client>("127.0.0.1", server_->port());
-  }
-  void TearDown() override {
-    if (server_) server_->Stop();
-    if (engine_) engine_->Stop();
-    engine_.reset();
-    std::filesystem::remove_all(dir_);
+    ASSERT_TRUE(served_.Start(std::make_unique<StirringDetections>(), options, clock_).ok());
   }
 
-  json Get(const std::string& target, int want_status = 200) {
-    Result<client::Response> r = client_->Get(target);
-    EXPECT_TRUE(r.ok()) << r.status();
-    if (!r.ok()) return {};
-    EXPECT_EQ(r->status, want_status) << target << ": " << r->body;
-    return r->json();
-  }
+  json Get(const std::string& target, int want_status = 200) { return served_.Get(target, want_status).json(); }
 
   FakeClock clock_{TimeFromSeconds(1'800'000'000.0)};
-  std::filesystem::path dir_;
-  std::unique_ptr<pipeline::Engine> engine_;
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<client::Client> client_;
+  ServedEngine served_{"api_actions"};
 };
 
 TEST_F(ActionsApiTest, TheStirIsRecognisedOnTheWhiskAndTheBowlAndEnds) {

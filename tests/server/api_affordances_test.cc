@@ -10,7 +10,7 @@
 #include <filesystem>
 
 #include "anchoring/affordance/knowledge_base.h"
-#include "anchoring/client/client.h"
+#include "served_engine.h"
 #include "anchoring/testing/data.h"
 
 namespace anchoring::server {
@@ -28,47 +28,21 @@ class NoFrames final : public sensor::FrameSource {
 class AffordancesApiTest : public ::testing::Test {
  protected:
   void Start(bool import) {
-    dir_ = std::filesystem::temp_directory_path() / ("anchord_api_affordances_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    const std::string db = (dir_ / "anchord.db").string();
     if (import) {
-      auto kb = affordance::KnowledgeBase::Open(db);
+      auto kb = affordance::KnowledgeBase::Open(served_.db());
       ASSERT_TRUE(kb.ok()) << kb.status();
       ASSERT_TRUE((*kb)->Import(folder_).ok());
     }
     pipeline::EngineOptions options;
-    options.log_stats = false;
-    options.db_path = db;
-    options.conceptnet_db = db;
-    auto engine = pipeline::Engine::Open(std::make_unique<NoFrames>(), options, clock_);
-    ASSERT_TRUE(engine.ok()) << engine.status();
-    engine_ = std::move(engine).value();
-    ServerOptions server_options;
-    server_options.port = 0;
-    server_ = std::make_unique<Server>(server_options, *engine_);
-    ASSERT_TRUE(server_->Start().ok());
-    client_ = std::make_unique<client::Client>("127.0.0.1", server_->port());
+    options.db_path = served_.db();
+    options.conceptnet_db = served_.db();
+    ASSERT_TRUE(served_.Start(std::make_unique<NoFrames>(), options, clock_).ok());
   }
-  void TearDown() override {
-    if (server_) server_->Stop();
-    engine_.reset();
-    if (!dir_.empty()) std::filesystem::remove_all(dir_);
-  }
-  client::Response Get(const std::string& target, int want_status = 200) {
-    Result<client::Response> r = client_->Get(target);
-    EXPECT_TRUE(r.ok()) << r.status();
-    if (!r.ok()) return {};
-    EXPECT_EQ(r->status, want_status) << target << ": " << r->body;
-    return *r;
-  }
+  client::Response Get(const std::string& target, int want_status = 200) { return served_.Get(target, want_status); }
 
   std::filesystem::path folder_;
   FakeClock clock_;
-  std::filesystem::path dir_;
-  std::unique_ptr<pipeline::Engine> engine_;
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<client::Client> client_;
+  ServedEngine served_{"api_affordances"};
 };
 
 TEST_F(AffordancesApiTest, SpoonStirsKnifeSlicesNematodeDoesNotFromTheOfflineBase) {

@@ -31,9 +31,14 @@ bowls=$(sqlite3 "$db" "SELECT COUNT(*) FROM anchors WHERE category = 'bowl';")
 # The restarted daemon continues: the same bowl anchor, more samples.
 start_daemon "$log.2" --source "detections:$take" --loop --db "$db" --data-dir "$dir" --classifier none --actions none
 sleep 2
-anchors=$(curl -sf "http://127.0.0.1:$PORT/api/v1/anchors" | jq -r '[.anchors[].anchor_id] | sort | join(",")')
+body=$(curl -s --max-time 10 "http://127.0.0.1:$PORT/api/v1/anchors")
+anchors=$(jq -r '[.anchors[].anchor_id] | sort | join(",")' <<<"$body" 2>/dev/null)
 echo "after restart: $anchors"
-grep -q "bowl-1" <<<"$anchors" || fail "bowl-1 did not survive the restart"
+if ! grep -q "bowl-1" <<<"$anchors"; then
+  grep -v "stats:" "$log.2" | head -n 40 >&2
+  kill -0 "$PID" 2>/dev/null || echo "the restarted daemon has exited" >&2
+  fail "bowl-1 did not survive the restart; /api/v1/anchors answered: ${body:0:500}"
+fi
 grep -q "bowl-2" <<<"$anchors" && fail "the bowl got a second anchor after the restart"
 stop_daemon TERM
 [ "$(sqlite3 "$db" "SELECT COUNT(*) FROM anchors WHERE category = 'bowl';")" = "$bowls" ] || fail "bowl anchors changed"

@@ -143,6 +143,8 @@ nlohmann::json RecognizedActionJson(const pipeline::RecognizedAction& r) {
           {"end", r.end ? nlohmann::json(ToSeconds(*r.end)) : nlohmann::json()},
           {"samples", r.samples},
           {"averaged", r.averaged},
+          {"affords", {{"mover", r.mover_affords ? nlohmann::json(Round(*r.mover_affords, 1000)) : nlohmann::json()},
+                       {"partner", r.partner_affords ? nlohmann::json(Round(*r.partner_affords, 1000)) : nlohmann::json()}}},
           {"mean", probabilities(r.mean)},
           {"current", probabilities(r.current)}};
 }

@@ -8,10 +8,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <set>
 
+#include "anchoring/affordance/knowledge_base.h"
 #include "served_engine.h"
 
 namespace anchoring::server {
@@ -71,11 +73,25 @@ std::shared_ptr<const learning::LoadedModel> SmallModel() {
 
 class ActionsApiTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { Start(false); }
+  // With `conceptnet`, an offline base in which the whisk affords every
+  // action (the model here is random) and the bowl none.
+  void Start(bool conceptnet) {
     pipeline::EngineOptions options;
     options.playback = {*sensor::Rate::Parse("max"), false};
     options.db_path = served_.db();
     options.action_model = SmallModel();
+    if (conceptnet) {
+      const std::filesystem::path csv = std::filesystem::path(served_.db()).parent_path() / "whisk.csv";
+      std::ofstream out(csv);
+      out << "subject,subject_id,relation,object,object_id,surface_text,weight\n";
+      for (const char* action : {"pour", "put", "stir", "grate", "slice"})
+        out << "a whisk,/c/en/whisk,UsedFor," << action << ",/c/en/" << action << ",,1.0\n";
+      out.close();
+      auto kb = affordance::KnowledgeBase::Open(served_.db());
+      ASSERT_TRUE(kb.ok() && (*kb)->Import(csv).ok());
+      options.conceptnet_db = served_.db();
+    }
     ASSERT_TRUE(served_.Start(std::make_unique<StirringDetections>(), options, clock_).ok());
   }
 
@@ -108,6 +124,7 @@ TEST_F(ActionsApiTest, TheStirIsRecognisedOnTheWhiskAndTheBowlAndEnds) {
   double sum = 0;
   for (const auto& [name, p] : a["mean"].items()) sum += p.get<double>();
   EXPECT_NEAR(sum, 1.0, 1e-3);
+  EXPECT_EQ(a["affords"], json({{"mover", nullptr}, {"partner", nullptr}})) << "no ConceptNet base in this run";
 
   // The history has each phase for both anchors.
   const json events = Get("/api/v1/events?kind=action")["events"];
@@ -133,6 +150,19 @@ TEST_F(ActionsApiTest, AnAnchorFilterKeepsItsActionsAndBadInputIsA400NamingTheFi
   EXPECT_EQ(unknown["error"]["details"]["field"], "pair") << unknown.dump();
   const json kind = Get("/api/v1/events?kind=stirring", 400);
   EXPECT_NE(kind["error"]["message"].get<std::string>().find("action"), std::string::npos) << kind.dump();
+}
+
+class ActionsWithConceptNetTest : public ActionsApiTest {
+ protected:
+  void SetUp() override { Start(true); }
+};
+
+TEST_F(ActionsWithConceptNetTest, EachPairSaysWhetherItsAnchorsAffordTheAction) {
+  const json body = Get("/api/v1/actions");
+  ASSERT_EQ(body["finished"].size(), 1u) << body.dump();
+  const json& affords = body["finished"][0]["affords"];
+  EXPECT_NEAR(affords["mover"].get<double>(), 1 - std::exp(-1.0), 1e-3) << "one UsedFor edge of weight 1: " << affords;
+  EXPECT_EQ(affords["partner"].get<double>(), 0.0) << "the bowl has no edge";
 }
 
 }  // namespace

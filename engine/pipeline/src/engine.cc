@@ -140,7 +140,8 @@ void Engine::MakeActionModel(std::stop_token stop) {
 
 namespace {
 
-RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vector<std::string>& classes) {
+RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vector<std::string>& classes,
+                              const std::function<std::optional<double>(const std::string&, const std::string&)>& affords) {
   RecognizedAction r;
   r.action_id = p.action_id;
   r.a = AnchorId(p.a);
@@ -157,11 +158,27 @@ RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vec
   if (const int label = p.label(); label >= 0 && label < static_cast<int>(classes.size())) {
     r.action = classes[label];
     r.probability = p.mean(label);
+    r.mover_affords = affords(p.a, r.action);
+    r.partner_affords = affords(p.b, r.action);
   }
   return r;
 }
 
 }  // namespace
+
+std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, const std::string& action) {
+  if (!conceptnet_ || action.empty()) return std::nullopt;
+  const auto category = category_of_.find(anchor_id);
+  if (category == category_of_.end() || category->second.empty()) return std::nullopt;
+  const auto key = std::make_pair(category->second, action);
+  if (const auto known = affords_.find(key); known != affords_.end()) return known->second;
+  // Asked once per pair of names (a base imported while the daemon runs is
+  // used after a restart).
+  std::optional<double> score;
+  if (Result<affordance::Affordance> a = Affords(category->second, action); a.ok()) score = a->score;
+  affords_[key] = score;
+  return score;
+}
 
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
   if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
@@ -174,12 +191,14 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
   }
   if (!recognizer_) return {};
   const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
-  const std::vector<learning::RecognizerEvent> events =
-      recognizer_->Update(ToSeconds(percepts.stamp), RecognitionInput(set, percepts.stamp, table));
+  const std::vector<learning::ObjectPosition> objects = RecognitionInput(set, percepts.stamp, table);
+  for (const learning::ObjectPosition& o : objects) category_of_[o.id] = o.category;
+  const std::vector<learning::RecognizerEvent> events = recognizer_->Update(ToSeconds(percepts.stamp), objects);
   const std::vector<std::string>& classes = recognizer_->model().classes;
+  const auto affords = [this](const std::string& id, const std::string& action) { return CategoryAffords(id, action); };
   std::vector<anchors::AnchorEvent> out;
   for (const learning::RecognizerEvent& e : events) {
-    const RecognizedAction r = ToRecognized(e.pair, classes);
+    const RecognizedAction r = ToRecognized(e.pair, classes, affords);
     char probability[16];
     std::snprintf(probability, sizeof probability, "%.3f", r.probability);
     for (const auto& [id, other, role] : {std::tuple(r.a, r.b, "mover"), std::tuple(r.b, r.a, "partner")}) {
@@ -203,9 +222,9 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
   auto next = std::make_shared<ActionsSnapshot>(*actions_);
   next->table_frame = table_.has_value();
   next->live.clear();
-  for (const learning::PairRecognition& p : recognizer_->live()) next->live.push_back(ToRecognized(p, classes));
+  for (const learning::PairRecognition& p : recognizer_->live()) next->live.push_back(ToRecognized(p, classes, affords));
   next->finished.clear();
-  for (const learning::PairRecognition& p : recognizer_->finished()) next->finished.push_back(ToRecognized(p, classes));
+  for (const learning::PairRecognition& p : recognizer_->finished()) next->finished.push_back(ToRecognized(p, classes, affords));
   actions_ = std::move(next);
   return out;
 }

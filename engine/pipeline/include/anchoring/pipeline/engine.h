@@ -15,6 +15,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -85,6 +86,11 @@ struct RecognizedAction {
   std::vector<std::pair<std::string, double>> mean;     // averaged over the samples so far
   std::string action;                                   // arg-max of mean; "" before the first sample
   double probability = 0;                               // its mean probability
+  /// Whether each anchor's category affords the action, from the offline
+  /// ConceptNet base (KnowledgeBase::Affords score); empty without a base,
+  /// a category or an action. A first step of the paper's §4.4 feedback:
+  /// it ranks the candidate pairs (a spoon stirs; a cup beside it does not).
+  std::optional<double> mover_affords, partner_affords;
 };
 struct ActionsSnapshot {
   ActionModelState model_state = ActionModelState::kNone;
@@ -196,6 +202,11 @@ class Engine {
   std::shared_ptr<const learning::LoadedModel> pending_model_;
   std::unique_ptr<learning::ActionRecognizer> recognizer_;  // pipeline thread only
   std::optional<perception::TableFrame> table_;             // pipeline thread only: the last table seen
+  // Pipeline thread only: each recognised anchor's last category, and the
+  // base's answer per (category, action), asked once.
+  std::map<std::string, std::string> category_of_;
+  std::map<std::pair<std::string, std::string>, std::optional<double>> affords_;
+  std::optional<double> CategoryAffords(const std::string& anchor_id, const std::string& action);
   std::jthread pipeline_thread_;
   std::jthread stats_thread_;
   std::jthread model_thread_;

@@ -15,6 +15,8 @@ void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptio
   router.AddWithHeaders("GET", "/api/v1/affordances", [&engine](const ApiRequest& r) { return GetAffordance(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/query",
                         [&engine](const ApiRequest& r) { return ConceptNetQuery(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/conceptnet/relatedness",
+                        [&engine](const ApiRequest& r) { return ConceptNetRelatedness(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/c/{language}/{term}",
                         [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
 }

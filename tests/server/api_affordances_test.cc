@@ -76,6 +76,11 @@ TEST_F(AffordancesApiTest, SpoonStirsKnifeSlicesNematodeDoesNotFromTheOfflineBas
   ASSERT_EQ(q["edges"].size(), 3u) << q.dump();
   for (const json& e : q["edges"]) EXPECT_EQ(e["rel"]["@id"], "/r/UsedFor");
   EXPECT_GE(q["edges"][0]["weight"].get<double>(), q["edges"][2]["weight"].get<double>()) << "strongest first";
+  const client::Response related = Get("/api/v1/conceptnet/relatedness?node1=/c/en/spoon&node2=fork");
+  EXPECT_EQ(related.headers.at("x-anchord-source"), "offline");
+  EXPECT_EQ(related.json()["@id"], "/relatedness?node1=/c/en/spoon&node2=/c/en/fork");
+  EXPECT_GT(related.json()["value"].get<double>(), 0.5) << related.body;
+  EXPECT_EQ(Get("/api/v1/conceptnet/relatedness?node1=spoon", 400).json()["error"]["details"]["field"], "node2");
   const json node = Get("/api/v1/conceptnet/c/en/knife?limit=5").json();
   EXPECT_EQ(node["@id"], "/c/en/knife");
   EXPECT_EQ(node["edges"].size(), 5u);

@@ -32,6 +32,8 @@ out=$("$ANCHORD" conceptnet affords "wooden spoon" stir --db "$db") || fail "aff
 grep -q "^/c/en/wooden_spoon affords stir" <<<"$out" || fail "wooden spoon / stir: $out"
 out=$("$ANCHORD" conceptnet affords nematode stir --db "$db") || fail "affords failed"
 grep -q "^/c/en/nematode does not afford stir: score 0.000" <<<"$out" || fail "nematode / stir: $out"
+out=$("$ANCHORD" conceptnet related spoon fork --db "$db") || fail "related failed"
+grep -q "^/c/en/spoon ~ /c/en/fork: 0\.9" <<<"$out" || fail "related spoon fork: $out"
 out=$("$ANCHORD" conceptnet top stir --db "$db") || fail "top failed"
 head -n1 <<<"$out" | grep -q "^/c/en/spoon affords stir" || fail "top stir: $out"
 echo "ok: the offline base answers spoon/stir, not nematode/stir"

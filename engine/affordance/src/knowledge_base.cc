@@ -414,6 +414,37 @@ Result<std::vector<Affordance>> KnowledgeBase::AffordingConcepts(const std::stri
   return out;
 }
 
+Result<double> KnowledgeBase::Relatedness(const std::string& a_text, const std::string& b_text) const {
+  const std::string a = ConceptUri(a_text), b = ConceptUri(b_text);
+  for (const auto& [name, uri] : {std::pair{"node1", a}, {"node2", b}})
+    if (uri == "/c/en/") return InvalidArgumentError(std::string("'") + name + "' has no word").WithDetail("field", name);
+  if (a == b) return 1.0;
+  std::lock_guard lock(impl_->mutex);
+  auto neighbours = [&](const std::string& c) -> Result<std::set<std::string>> {
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<Edge> edges,
+                               impl_->Select("start_concept = ? OR end_concept = ?", {c, c}, 100000));
+    std::set<std::string> out;
+    for (const Edge& e : edges) {
+      const std::string other = Concept(e.start) == c ? Concept(e.end) : Concept(e.start);
+      if (English(other) && other != c) out.insert(other);
+    }
+    return out;
+  };
+  ANCHORING_ASSIGN_OR_RETURN(std::set<std::string> na, neighbours(a));
+  ANCHORING_ASSIGN_OR_RETURN(std::set<std::string> nb, neighbours(b));
+  std::size_t common = 0;
+  for (const std::string& x : na) common += nb.count(x);
+  const std::size_t all = na.size() + nb.size() - common;
+  const double shared = all > 0 ? static_cast<double>(common) / static_cast<double>(all) : 0.0;
+  ANCHORING_ASSIGN_OR_RETURN(std::vector<Edge> between,
+                             impl_->Select("(start_concept = ? AND end_concept = ?) OR (start_concept = ? AND end_concept = ?)",
+                                           {a, b, b, a}, 100000));
+  double weight = 0;
+  for (const Edge& e : between) weight += e.weight;
+  const double direct = 1.0 - std::exp(-weight);
+  return 1.0 - (1.0 - direct) * (1.0 - shared);
+}
+
 Result<std::uint64_t> KnowledgeBase::EdgeCount() const {
   std::lock_guard lock(impl_->mutex);
   Statement s;

@@ -370,6 +370,11 @@ Result<std::vector<affordance::Edge>> Engine::ConceptNetQuery(const affordance::
   return conceptnet_->Query(query);
 }
 
+Result<double> Engine::ConceptNetRelatedness(const std::string& a, const std::string& b) const {
+  ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
+  return conceptnet_->Relatedness(a, b);
+}
+
 void Engine::LogStats(std::stop_token stop) {
   SystemClock wall;
   Time next = wall.Now();

@@ -26,7 +26,7 @@ const std::vector<Command>& Commands() {
       {"models", "make sure the built-in classifier and action model are cached, training what is missing",
        &ModelsFlags, &RunModels},
       {"conceptnet", "the offline ConceptNet base: conceptnet import FILE|DIR, affords CONCEPT ACTION, "
-                     "top ACTION, query --node /c/en/TERM",
+                     "related A B, top ACTION, query --node /c/en/TERM",
        &ConceptNetFlags, &RunConceptNet, "args", -1},
   };
   return kCommands;

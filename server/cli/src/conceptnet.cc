@@ -3,6 +3,7 @@
 //
 //   conceptnet import FILE|DIR [--db PATH]   load the assertions dump or the flattened CSV
 //   conceptnet affords CONCEPT ACTION        does it? score, evidence edges
+//   conceptnet related A B                   relatedness from the graph
 //   conceptnet top ACTION [--limit N]        which concepts afford ACTION (Table 3)
 //   conceptnet query [--node --other --start --end --rel --limit]
 #include <cstdio>
@@ -17,7 +18,8 @@ namespace anchoring::cli {
 po::options_description ConceptNetFlags() {
   po::options_description d;
   d.add_options()
-      ("args", po::value<std::vector<std::string>>()->multitoken(), "import FILE|DIR, affords CONCEPT ACTION, top ACTION or query")
+      ("args", po::value<std::vector<std::string>>()->multitoken(),
+       "import FILE|DIR, affords CONCEPT ACTION, related A B, top ACTION or query")
       ("db", po::value<std::string>(), "the database (default DATA_DIR/anchord.db, the one serve uses)")
       ("data-dir", po::value<std::string>(), "where anchord keeps its files (default $XDG_DATA_HOME/anchord)")
       ("limit", po::value<int>()->default_value(10), "top, query: at most this many answers (1-1000)")
@@ -50,8 +52,14 @@ int RunConceptNet(const po::variables_map& vm) {
       vm.count("args") ? vm["args"].as<std::vector<std::string>>() : std::vector<std::string>{};
   if (args.empty()) return UsageError("conceptnet", "say what to do: import FILE|DIR, affords CONCEPT ACTION, top ACTION or query");
   const std::string& what = args[0];
-  const std::size_t want = what == "import" ? 2 : what == "affords" ? 3 : what == "top" ? 2 : what == "query" ? 1 : 0;
-  if (want == 0) return UsageError("conceptnet", "unknown action '" + what + "'; use import, affords, top or query");
+  const std::size_t want = what == "import"    ? 2
+                           : what == "affords" ? 3
+                           : what == "related" ? 3
+                           : what == "top"     ? 2
+                           : what == "query"   ? 1
+                                               : 0;
+  if (want == 0)
+    return UsageError("conceptnet", "unknown action '" + what + "'; use import, affords, related, top or query");
   if (args.size() != want)
     return UsageError("conceptnet", what + " takes " + std::to_string(want - 1) + " argument(s), not " +
                                         std::to_string(args.size() - 1));
@@ -88,6 +96,13 @@ int RunConceptNet(const po::variables_map& vm) {
     Result<affordance::Affordance> a = (*kb)->Affords(args[1], args[2]);
     if (!a.ok()) return failed(a.status());
     PrintAffordance(*a, args[2], true);
+    return kExitOk;
+  }
+  if (what == "related") {
+    Result<double> r = (*kb)->Relatedness(args[1], args[2]);
+    if (!r.ok()) return failed(r.status());
+    std::printf("%s ~ %s: %.3f (graph)\n", affordance::ConceptUri(args[1]).c_str(),
+                affordance::ConceptUri(args[2]).c_str(), *r);
     return kExitOk;
   }
   if (what == "top") {

@@ -86,4 +86,14 @@ Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& 
   return Offline({{"@id", uri}, {"edges", EdgesJson(edges)}});
 }
 
+Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::Engine& engine) {
+  ANCHORING_RETURN_IF_ERROR(RejectQuery(request, {"node1", "node2"}));
+  ANCHORING_ASSIGN_OR_RETURN(std::string node1, RequiredQuery(request, "node1"));
+  ANCHORING_ASSIGN_OR_RETURN(std::string node2, RequiredQuery(request, "node2"));
+  ANCHORING_ASSIGN_OR_RETURN(double value, engine.ConceptNetRelatedness(node1, node2));
+  return Offline({{"@id", "/relatedness?node1=" + affordance::ConceptUri(node1) + "&node2=" + affordance::ConceptUri(node2)},
+                  {"value", value},
+                  {"measure", "graph"}});
+}
+
 }  // namespace anchoring::server

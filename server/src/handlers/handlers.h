@@ -32,6 +32,8 @@ Result<Reply> GetAffordance(const ApiRequest& request, const pipeline::Engine& e
 /// /api/v1/conceptnet/c/{language}/{term}: ConceptNet's own answers, from the offline base.
 Result<Reply> ConceptNetQuery(const ApiRequest& request, const pipeline::Engine& engine);
 Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/conceptnet/relatedness?node1=&node2= (from the graph; KnowledgeBase::Relatedness)
+Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::Engine& engine);
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);

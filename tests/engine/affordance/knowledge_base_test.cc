@@ -141,6 +141,16 @@ TEST_F(KnowledgeBaseTest, TheSharedEdgesAnswerWhatAffordsStirAndSlice) {
   EXPECT_TRUE(kb_->Affords("spoon", "stirring")->affords);
   EXPECT_LT(kb_->Affords("knife", "stir")->score, kb_->Affords("spoon", "stir")->score);
 
+  // Relatedness from the graph: a spoon and a fork share many neighbours
+  // (cutlery, kitchen, ...); a spoon and a refrigerator fewer; a nematode none.
+  const double fork = *kb_->Relatedness("spoon", "fork");
+  const double fridge = *kb_->Relatedness("spoon", "refrigerator");
+  EXPECT_GT(fork, fridge);
+  EXPECT_GT(fork, 0.0);
+  EXPECT_EQ(*kb_->Relatedness("spoon", "nematode"), 0.0);
+  EXPECT_EQ(*kb_->Relatedness("spoon", "/c/en/spoon/n"), 1.0);
+  EXPECT_EQ(kb_->Relatedness("spoon", "").status().code(), StatusCode::kInvalidArgument);
+
   Result<std::vector<Affordance>> stir = kb_->AffordingConcepts("stir", 5);
   ASSERT_TRUE(stir.ok()) << stir.status();
   ASSERT_FALSE(stir->empty());

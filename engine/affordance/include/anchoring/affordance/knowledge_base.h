@@ -92,6 +92,12 @@ class KnowledgeBase {
   /// The paper's Table 3 question: the concepts that afford an action, best first.
   Result<std::vector<Affordance>> AffordingConcepts(const std::string& action, std::size_t limit) const;
   Result<std::uint64_t> EdgeCount() const;
+  /// Relatedness of two concepts from the graph alone (no embedding at hand):
+  /// 1 - (1 - direct)(1 - shared), where direct = 1 - exp(-sum of the weights
+  /// of the edges between them) and shared = the Jaccard index of their
+  /// English neighbour sets; 1 for a concept with itself, 0 for strangers.
+  /// In [0, 1] (ConceptNet's own, from embeddings, is in [-1, 1]).
+  Result<double> Relatedness(const std::string& a, const std::string& b) const;
 
   struct Impl;
 

@@ -167,6 +167,7 @@ class Engine {
   // one; kUnavailable while it holds no edge (nothing imported yet).
   Result<affordance::Affordance> Affords(const std::string& concept_term, const std::string& action) const;
   Result<std::vector<affordance::Edge>> ConceptNetQuery(const affordance::EdgeQuery& query) const;
+  Result<double> ConceptNetRelatedness(const std::string& a, const std::string& b) const;
 
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,

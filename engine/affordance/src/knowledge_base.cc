@@ -358,9 +358,15 @@ Result<std::vector<Edge>> KnowledgeBase::Query(const EdgeQuery& q) const {
       args.push_back(uri);
       return column + "_concept = ?";
     }
+    // Below it: a LIKE prefix, with the URI's own % and _ taken literally.
+    std::string prefix;
+    for (char c : uri) {
+      if (c == '%' || c == '_' || c == '\\') prefix += '\\';
+      prefix += c;
+    }
     args.push_back(uri);
-    args.push_back(uri + "/%");
-    return "(" + column + " = ? OR " + column + " LIKE ?)";
+    args.push_back(prefix + "/%");
+    return "(" + column + " = ? OR " + column + " LIKE ? ESCAPE '\\')";
   };
   if (q.start) where += " AND " + node("start", *q.start);
   if (q.end) where += " AND " + node("end", *q.end);

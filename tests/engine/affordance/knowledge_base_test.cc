@@ -74,6 +74,9 @@ TEST_F(KnowledgeBaseTest, TheFlattenedCsvIsImportedOnceAndQueriedAsConceptNetIs)
   EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.start = "/c/en/spoon/n"; return q; }())->size(), 1u) << "a sense path matches itself and below only";
   EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.node = "/c/en/cutlery"; q.other = "/c/en/spoon"; return q; }())->size(), 1u);
   EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.node = "/c/en/spoon"; q.limit = 1; return q; }())->size(), 1u);
+  EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.start = "/c/en/spoon/n/w_"; return q; }())->size(), 0u)
+      << "a URI's _ is a character, not a LIKE wildcard";
+  EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.start = "/c/en/spoon/n/wn"; return q; }())->size(), 1u);
   EXPECT_EQ(kb_->Query([] { EdgeQuery q; q.other = "/c/en/spoon"; return q; }()).status().code(), StatusCode::kInvalidArgument);
 }
 

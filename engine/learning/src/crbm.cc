@@ -9,6 +9,7 @@
 // (padding with the first sample). Minibatches gather windows into a D x M
 // and an n*D x M matrix, so that every step of CD is a matrix-matrix product.
 #include "anchoring/learning/crbm.h"
+#include "json_rows.h"
 
 #include <algorithm>
 #include <chrono>
@@ -724,13 +725,7 @@ std::string CrbmModel::Serialize() const {
 }
 
 Status CrbmModel::Deserialize(const std::string& text) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError(std::string("crbm: model is not JSON: ") + e.what());
-  }
-  if (!j.is_object()) return DataLossError("crbm: model is not a JSON object");
+  ANCHORING_ASSIGN_OR_RETURN(const nlohmann::json j, ParseObject(text, "crbm: model is "));
   int order = 0, hidden = 0, width = 0, classes = 0;
   ANCHORING_RETURN_IF_ERROR(ReadInt(j, "order", 1, order));
   ANCHORING_RETURN_IF_ERROR(ReadInt(j, "hidden_units", 1, hidden));

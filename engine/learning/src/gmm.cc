@@ -292,13 +292,7 @@ std::string GaussianMixture::Serialize() const {
 }
 
 Status GaussianMixture::Deserialize(const std::string& json) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(json);
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError(std::string("gmm: not JSON: ") + e.what());
-  }
-  if (!j.is_object()) return DataLossError("gmm: not a JSON object");
+  ANCHORING_ASSIGN_OR_RETURN(const nlohmann::json j, ParseObject(json, "gmm: "));
   if (!j.contains("weights")) return Malformed("weights", "is missing");
   const nlohmann::json& w = j.at("weights");
   if (!w.is_array() || w.empty()) return Malformed("weights", "is not a non-empty array");

@@ -458,13 +458,7 @@ std::string HmmModel::Serialize() const {
 }
 
 Status HmmModel::Deserialize(const std::string& json) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(json);
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError(std::string("hmm: not JSON: ") + e.what());
-  }
-  if (!j.is_object()) return DataLossError("hmm: not a JSON object");
+  ANCHORING_ASSIGN_OR_RETURN(const nlohmann::json j, ParseObject(json, "hmm: "));
   ANCHORING_ASSIGN_OR_RETURN(const int classes, ReadPositiveInt(j, "classes"));
   ANCHORING_ASSIGN_OR_RETURN(const int width, ReadPositiveInt(j, "input_width"));
   ANCHORING_ASSIGN_OR_RETURN(const int components, ReadPositiveInt(j, "components"));

@@ -631,13 +631,7 @@ std::string LstmModel::Serialize() const {
 }
 
 Status LstmModel::Deserialize(const std::string& json) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(json);
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError(std::string("lstm: model is not JSON: ") + e.what());
-  }
-  if (!j.is_object()) return DataLossError("lstm: model is not a JSON object");
+  ANCHORING_ASSIGN_OR_RETURN(const nlohmann::json j, ParseObject(json, "lstm: model is "));
   auto positive = [&j](const char* name, int& out) {
     if (!j.contains(name) || !j[name].is_number_integer() || j[name].get<long long>() < 1 ||
         j[name].get<long long>() > 1'000'000)

@@ -1,7 +1,8 @@
 # affordance: the offline ConceptNet knowledge base (import, ConceptNet-style
 # queries, affordance of an action by a concept), paper §4.4; its tables live
 # in the daemon's database file (schema/sql/conceptnet.sql, compiled in).
-# Depends on: core, storage (SQLite). nlohmann-json PRIVATE.
+# Also the feedback of recognised actions into anchoring (feedback.h).
+# Depends on: core, anchors, learning; storage (SQLite). nlohmann-json PRIVATE.
 file(READ "${PROJECT_SOURCE_DIR}/schema/sql/conceptnet.sql" conceptnet_sql)
 set(conceptnet_schema_cc "${CMAKE_CURRENT_BINARY_DIR}/conceptnet_schema.cc")
 file(CONFIGURE OUTPUT "${conceptnet_schema_cc}" CONTENT
@@ -13,6 +14,6 @@ extern const char* const kConceptNetSchema = R\"anchord_sql(@conceptnet_sql@)anc
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/schema/sql/conceptnet.sql")
 
 anchoring_add_library(affordance
-  SRCS    src/knowledge_base.cc ${conceptnet_schema_cc}
-  PUBLIC  anchoring::core
+  SRCS    src/knowledge_base.cc src/feedback.cc ${conceptnet_schema_cc}
+  PUBLIC  anchoring::core anchoring::anchors anchoring::learning
   PRIVATE anchoring::storage nlohmann_json::nlohmann_json)

@@ -199,6 +199,102 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
   return delta;
 }
 
+namespace {
+void SetCategoryFromDistribution(Anchor& a) {
+  if (a.category_distribution.empty()) return;
+  const auto best = std::max_element(a.category_distribution.begin(), a.category_distribution.end(),
+                                     [](const auto& x, const auto& y) { return x.second < y.second; });
+  a.category = best->first;
+  a.confidence = best->second;
+}
+Anchor WithoutSeries(const Anchor& a) {
+  Anchor copy = a;
+  copy.volatile_attributes.clear();
+  return copy;
+}
+}  // namespace
+
+Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId& into_id, Time stamp,
+                                    std::map<std::string, std::string> details) {
+  if (fragment_id == into_id)
+    return InvalidArgumentError("cannot merge anchor " + fragment_id.value() + " into itself").WithDetail("field", "into");
+  auto find = [&](const AnchorId& id) {
+    return std::find_if(anchors_.begin(), anchors_.end(), [&](const Anchor& a) { return a.anchor_id == id; });
+  };
+  auto f = find(fragment_id), t = find(into_id);
+  if (f == anchors_.end()) return NotFoundError("no anchor " + fragment_id.value()).WithDetail("field", "anchor_id");
+  if (t == anchors_.end()) return NotFoundError("no anchor " + into_id.value()).WithDetail("field", "into");
+  Anchor& into = *t;
+  Anchor& frag = *f;
+  const auto& frag_series = frag.volatile_attributes[kPositionAttribute];
+  const auto& into_series = into.volatile_attributes[kPositionAttribute];
+  if (!frag_series.empty() && !into_series.empty() && into_series.back().stamp >= frag_series.front().stamp)
+    return InvalidArgumentError("anchors " + fragment_id.value() + " and " + into_id.value() +
+                                " were seen at the same time: they are two objects")
+        .WithDetail("field", "into");
+  AnchorDelta delta;
+  delta.stamp = stamp;
+  // Category evidence: the two running means, weighted by their observations.
+  const double n_into = static_cast<double>(into.category_observations);
+  const double n_frag = static_cast<double>(frag.category_observations);
+  if (n_into + n_frag > 0) {
+    std::map<std::string, double> merged;
+    for (const auto& [c, p] : into.category_distribution) merged[c] += p * n_into;
+    for (const auto& [c, p] : frag.category_distribution) merged[c] += p * n_frag;
+    for (auto& [c, p] : merged) p /= n_into + n_frag;
+    into.category_distribution = std::move(merged);
+    SetCategoryFromDistribution(into);
+  }
+  into.category_observations += frag.category_observations;
+  into.observations += frag.observations;
+  into.confirmed = into.confirmed || frag.confirmed || frag.last_seen - into.created >= options_.confirm_after;
+  into.state = frag.state;
+  into.last_seen = std::max(into.last_seen, frag.last_seen);
+  into.lifespan_left = frag.lifespan_left;
+  for (auto& [name, series] : frag.volatile_attributes) {
+    std::deque<Sample>& target = into.volatile_attributes[name];
+    for (const Sample& sample : series) {
+      if (!target.empty() && target.back().stamp >= sample.stamp) continue;
+      target.push_back(sample);
+      delta.samples.push_back({into.anchor_id, name, sample});
+    }
+    while (target.size() > options_.samples_in_memory) target.pop_front();
+  }
+  if (into.track) track_to_anchor_.erase(*into.track);
+  into.track = frag.track;
+  if (frag.track) track_to_anchor_[*frag.track] = into.anchor_id;
+  details["into"] = into.anchor_id.value();
+  delta.events.push_back({EventKind::kMerge, frag.anchor_id, stamp, std::move(details), false});
+  delta.changed.push_back(WithoutSeries(into));
+  delta.changed.push_back(WithoutSeries(frag));
+  anchors_.erase(f);
+  Publish(stamp);
+  return delta;
+}
+
+Result<AnchorDelta> Anchorer::Relabel(const AnchorId& id, const std::string& category, Time stamp,
+                                      std::map<std::string, std::string> details) {
+  if (category.empty()) return InvalidArgumentError("the new category is empty").WithDetail("field", "category");
+  const auto it = std::find_if(anchors_.begin(), anchors_.end(), [&](const Anchor& a) { return a.anchor_id == id; });
+  if (it == anchors_.end()) return NotFoundError("no anchor " + id.value()).WithDetail("field", "anchor_id");
+  Anchor& a = *it;
+  if (a.category == category)
+    return InvalidArgumentError("anchor " + id.value() + " is already a " + category).WithDetail("field", "category");
+  double top = 0;
+  for (const auto& [c, p] : a.category_distribution) top = std::max(top, p);
+  details["from"] = a.category;
+  details["to"] = category;
+  a.category_distribution[category] = std::min(1.0, top + kRelabelMargin);
+  a.category = category;
+  a.confidence = a.category_distribution[category];
+  AnchorDelta delta;
+  delta.stamp = stamp;
+  delta.events.push_back({EventKind::kRelabel, a.anchor_id, stamp, std::move(details), false});
+  delta.changed.push_back(WithoutSeries(a));
+  Publish(stamp);
+  return delta;
+}
+
 void Anchorer::Publish(Time stamp) {
   auto set = std::make_shared<AnchorSet>();
   set->stamp = stamp;

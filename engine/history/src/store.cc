@@ -224,8 +224,9 @@ struct Store::Impl {
       insert_event.Bind(4, details.dump());
       ANCHORING_RETURN_IF_ERROR(insert_event.Run());
       ++stats.events_written;
-      if (e.kind == EventKind::kDelete) {
-        ANCHORING_RETURN_IF_ERROR(FlushPendingRow(e.anchor_id.value()));  // its last state, then the deletion
+      if (e.kind == EventKind::kDelete || e.kind == EventKind::kMerge) {
+        // Deleted, or merged into another anchor (feedback): its last state, then the deletion.
+        ANCHORING_RETURN_IF_ERROR(FlushPendingRow(e.anchor_id.value()));
         delete_anchor.Bind(1, e.anchor_id.value());
         delete_anchor.Bind(2, Micros(e.stamp));
         ANCHORING_RETURN_IF_ERROR(delete_anchor.Run());

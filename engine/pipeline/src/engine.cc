@@ -4,6 +4,7 @@
 #include <tuple>
 
 #include "anchoring/core/log.h"
+#include "apply_feedback.h"
 #include "recognition_input.h"
 
 namespace anchoring::pipeline {
@@ -180,6 +181,37 @@ std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, cons
   return score;
 }
 
+std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percepts) {
+  if (!recognizer_ || !options_.feedback) return {};
+  if (!feedback_) {
+    affordance::CommonSense knowledge;
+    if (conceptnet_ && ConceptNetReady().ok()) {
+      const affordance::KnowledgeBase* kb = conceptnet_.get();
+      knowledge.affords = [kb](const std::string& category, const std::string& action) {
+        const Result<affordance::Affordance> a = kb->Affords(category, action);
+        return a.ok() ? a->score : 0.0;
+      };
+      knowledge.related = [kb](const std::string& a, const std::string& b) { return kb->Relatedness(a, b).value_or(0.0); };
+    }
+    affordance::FeedbackOptions options = options_.feedback_options;
+    options.recognizer = options_.recognizer;
+    feedback_ = std::make_unique<affordance::AnchorFeedback>(recognizer_->model_ptr(), std::move(knowledge), options);
+  }
+  const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
+  const auto to_table = [&table](const Eigen::Vector3f& p) {
+    const Eigen::Vector3f d = p - table.origin;
+    return Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
+  };
+  const std::vector<affordance::FeedbackDecision> decisions =
+      feedback_->Update(*anchorer_.snapshot(), recognizer_->live(), percepts.stamp, to_table);
+  for (const affordance::FeedbackDecision& d : decisions)
+    LOG_INFO << "feedback: " << affordance::FeedbackDecisionName(d.kind) << " " << d.anchor
+             << (d.kind == affordance::FeedbackDecision::Kind::kMerge ? " into " + d.into.value() : "") << " as "
+             << d.category << " (" << d.action << " with " << d.partner << ", score " << d.score << " against "
+             << d.alternative << ")";
+  return ApplyFeedback(anchorer_, decisions, percepts.stamp);
+}
+
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
   if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
   if (!recognizer_) {
@@ -266,7 +298,12 @@ void Engine::Run(std::stop_token stop) {
     std::shared_ptr<const anchors::AnchorSet> snapshot = anchorer_.snapshot();
     const auto t2 = std::chrono::steady_clock::now();
     for (anchors::AnchorEvent& e : RecognizeActions(percepts, *snapshot)) delta.events.push_back(std::move(e));
-    if (store_) store_->Append(std::move(delta));
+    std::vector<anchors::AnchorDelta> repairs = RepairAnchors(percepts);
+    if (!repairs.empty()) snapshot = anchorer_.snapshot();
+    if (store_) {
+      store_->Append(std::move(delta));
+      for (anchors::AnchorDelta& d : repairs) store_->Append(std::move(d));
+    }
     {
       std::lock_guard lock(snapshot_mutex_);
       snapshot_ = snapshot;

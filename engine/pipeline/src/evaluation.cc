@@ -12,6 +12,9 @@
 #include "anchoring/sim/renderer.h"
 #include "anchoring/sim/sim_source.h"
 
+#include "apply_feedback.h"
+#include "recognition_input.h"
+
 namespace anchoring::pipeline {
 
 namespace {
@@ -460,6 +463,24 @@ EvaluationFrame MakeEvaluationFrame(const Frame& frame, const anchors::AnchorDel
   return out;
 }
 
+namespace {
+
+// As Engine's fallback: without a table, up is the camera's -y.
+const Eigen::Vector4f kNoTable(0.0f, -1.0f, 0.0f, 0.0f);
+
+// A merge decided in this frame: the fragment's observations of the frame
+// are the survivor's.
+void RenameInDelta(anchors::AnchorDelta& delta, const AnchorId& from, const AnchorId& to) {
+  for (anchors::AnchorEvent& e : delta.events)
+    if (e.anchor_id == from) e.anchor_id = to;
+  for (anchors::AnchorDelta::NewSample& s : delta.samples)
+    if (s.anchor_id == from) s.anchor_id = to;
+  for (anchors::Anchor& a : delta.changed)
+    if (a.anchor_id == from) a.anchor_id = to;
+}
+
+}  // namespace
+
 Result<AnchoringEvaluation> EvaluateAnchoring(const AnchoringEvaluationOptions& options) {
   ANCHORING_THROW_UNLESS(options.scenarios >= 1, options.scenarios);
   ANCHORING_THROW_UNLESS(!options.scenario_names.empty(), "no scenario names");
@@ -491,6 +512,13 @@ Result<AnchoringEvaluation> EvaluateAnchoring(const AnchoringEvaluationOptions& 
     if (options.max_frames > 0) evaluation.frames = std::min(evaluation.frames, options.max_frames);
     std::vector<EvaluationFrame> frames;
     frames.reserve(static_cast<std::size_t>(evaluation.frames));
+    std::unique_ptr<learning::ActionRecognizer> recognizer;
+    std::unique_ptr<affordance::AnchorFeedback> feedback;
+    std::optional<perception::TableFrame> table;
+    if (options.feedback_model) {
+      recognizer = std::make_unique<learning::ActionRecognizer>(options.feedback_model, options.recognizer);
+      feedback = std::make_unique<affordance::AnchorFeedback>(options.feedback_model, options.knowledge, options.feedback);
+    }
     for (int k = 0; k < evaluation.frames; ++k) {
       const Frame frame = sim::RenderScenarioFrame(*scenario, k, options.fps, renderer);
       // As Engine::Perceive: a frame that perception refuses is an empty
@@ -504,7 +532,31 @@ Result<AnchoringEvaluation> EvaluateAnchoring(const AnchoringEvaluationOptions& 
         input.frame_sequence = frame.sequence;
         input.stamp = frame.stamp;
       }
-      const anchors::AnchorDelta delta = anchorer.Update(input);
+      anchors::AnchorDelta delta = anchorer.Update(input);
+      if (feedback) {
+        if (input.table_plane) table = perception::TableFrame::FromPlane(*input.table_plane);
+        const perception::TableFrame tf = table.value_or(perception::TableFrame::FromPlane(kNoTable));
+        const std::shared_ptr<const anchors::AnchorSet> set = anchorer.snapshot();
+        recognizer->Update(ToSeconds(input.stamp), RecognitionInput(*set, input.stamp, tf));
+        const auto to_table = [&tf](const Eigen::Vector3f& p) {
+          const Eigen::Vector3f d = p - tf.origin;
+          return Eigen::Vector3f(d.dot(tf.x_axis), d.dot(tf.y_axis), d.dot(tf.normal));
+        };
+        const std::vector<affordance::FeedbackDecision> decisions =
+            feedback->Update(*set, recognizer->live(), input.stamp, to_table);
+        for (const anchors::AnchorDelta& applied : ApplyFeedback(anchorer, decisions, input.stamp))
+          for (const anchors::AnchorEvent& e : applied.events) {
+            if (e.kind == anchors::EventKind::kMerge) {
+              ++evaluation.merges;
+              RenameInDelta(delta, e.anchor_id, AnchorId(e.details.at("into")));
+            }
+            if (e.kind == anchors::EventKind::kRelabel) ++evaluation.relabels;
+          }
+        // The frame reports the anchors as they are after the feedback.
+        const std::shared_ptr<const anchors::AnchorSet> after = anchorer.snapshot();
+        for (anchors::Anchor& a : delta.changed)
+          if (const anchors::Anchor* now = after->Find(a.anchor_id)) a.category = now->category;
+      }
       frames.push_back(MakeEvaluationFrame(frame, delta, options));
     }
     evaluation.scores = ScoreIdentities(frames, {options.match_distance_m});

@@ -170,4 +170,23 @@ std::vector<SceneObject> ArmParts(const ArmModel& arm, const Vector3f& grip) {
   return parts;
 }
 
+std::vector<SceneObject> TowelParts(const ArmModel& arm, const Vector3f& center, const Vector3f& towards_camera) {
+  // The towel: a thin ellipsoid, 34 x 28 cm, facing the camera.
+  const Vector3f z = towards_camera.normalized();
+  Vector3f x = Vector3f::UnitZ().cross(z);
+  x = x.norm() > 1e-3f ? x.normalized() : Vector3f::UnitX();
+  const Vector3f y = z.cross(x);
+  Eigen::Matrix3f r;
+  r << x, y, z;
+  const Material towel{Vector3f(0.82f, 0.80f, 0.74f), Texture::kFabric, Surface::kMatte};
+  std::vector<SceneObject> parts = {OccluderPart({Primitive::Ellipsoid(Vector3f::Zero(), Vector3f(0.17f, 0.14f, 0.006f), 0)},
+                                                 towel, Pose{center, Eigen::Quaternionf(r).normalized()})};
+  // The hand holds its edge nearest the shoulder.
+  Vector3f to_shoulder = arm.shoulder - center;
+  to_shoulder -= z * to_shoulder.dot(z);
+  const Vector3f grip = to_shoulder.norm() > 1e-3f ? Vector3f(center + 0.14f * to_shoulder.normalized()) : center;
+  for (SceneObject& part : ArmParts(arm, grip)) parts.push_back(std::move(part));
+  return parts;
+}
+
 }  // namespace anchoring::sim

@@ -89,6 +89,12 @@ struct ArmModel {
 /// straightens.
 std::vector<SceneObject> ArmParts(const ArmModel& arm, const Eigen::Vector3f& grip);
 
+/// A towel held up by `arm` (the person's other arm): a thin cloth centred at
+/// `center` and facing `towards_camera`, with the arm that holds its edge; all
+/// occluder parts (ScenarioOptions::occlusion_s).
+std::vector<SceneObject> TowelParts(const ArmModel& arm, const Eigen::Vector3f& center,
+                                    const Eigen::Vector3f& towards_camera);
+
 }  // namespace anchoring::sim
 
 #endif  // ANCHORING_SIM_SRC_MOTION_H_

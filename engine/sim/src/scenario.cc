@@ -18,6 +18,8 @@ constexpr float kWorkspaceXMin = -0.42f, kWorkspaceXMax = 0.42f;
 constexpr float kWorkspaceYMin = -0.24f, kWorkspaceYMax = 0.36f;
 constexpr float kClearance = 0.02f;  // between two footprints
 constexpr int kMaxDistractors = 9;
+constexpr double kTowelSweep_s = 0.25;  // the towel sweeps in and out (ScenarioOptions::occlusion_s)
+constexpr float kTowelGap_m = 0.13f;    // from the object's centre towards the camera
 
 }  // namespace
 
@@ -169,6 +171,9 @@ Result<Scenario> Scenario::Make(std::string_view name, std::uint64_t seed, const
     return InvalidArgumentError("distractors must be -1 (random) or in [0, " + std::to_string(kMaxDistractors) +
                                 "], not " + std::to_string(options.distractors))
         .WithDetail("field", "distractors");
+  if (!(options.occlusion_s >= 0.0 && options.occlusion_s <= 5.0))
+    return InvalidArgumentError("occlusion_s must be in [0, 5] seconds, not " + std::to_string(options.occlusion_s))
+        .WithDetail("field", "occlusion_s");
   options.camera.Validate();
   ScriptBuilder builder{std::string(name), seed, options};
   if (name == "pour") {
@@ -185,7 +190,16 @@ Result<Scenario> Scenario::Make(std::string_view name, std::uint64_t seed, const
     return InvalidArgumentError("unknown scenario '" + std::string(name) + "'; use pour, stir, put, grate or slice")
         .WithDetail("field", "scenario");
   }
-  return Scenario(std::make_unique<const ScenarioScript>(std::move(builder.script())));
+  ScenarioScript& script = builder.script();
+  if (options.occlusion_s > 0) {
+    // The towel: centred on the hold window, over the moved object (id 1).
+    const double mid = 0.5 * (script.hold_window.start + script.hold_window.end);
+    script.occlusion_window = TimeWindow{mid - 0.5 * options.occlusion_s - kTowelSweep_s,
+                                         mid + 0.5 * options.occlusion_s + kTowelSweep_s};
+    for (std::size_t i = 0; i < script.objects.size(); ++i)
+      if (script.objects[i].id == 1) script.occluded_index = static_cast<int>(i);
+  }
+  return Scenario(std::make_unique<const ScenarioScript>(std::move(script)));
 }
 
 Scenario::Scenario(std::unique_ptr<const ScenarioScript> script) : script_(std::move(script)) {}
@@ -200,6 +214,7 @@ const ScenarioOptions& Scenario::options() const { return script_->options; }
 double Scenario::duration() const { return script_->duration; }
 TimeWindow Scenario::action_window() const { return script_->action_window; }
 TimeWindow Scenario::hold_window() const { return script_->hold_window; }
+TimeWindow Scenario::occlusion_window() const { return script_->occlusion_window; }
 const std::string& Scenario::person_side() const { return script_->person_side; }
 const std::vector<SceneObject>& Scenario::objects() const { return script_->objects; }
 
@@ -222,6 +237,27 @@ Scene Scenario::SceneAt(double t) const {
   scene.objects = script_->objects;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) scene.objects[i].pose = script_->tracks[i].At(t);
   scene.occluder = ArmParts(script_->arm, script_->hand.At(t).position);
+  const TimeWindow towel = script_->occlusion_window;
+  if (towel.length() > 0 && towel.Contains(t)) {
+    // The other arm: the shoulder 36 cm beside this one, towards the table's middle.
+    ArmModel other = script_->arm;
+    if (script_->person_side == "far")
+      other.shoulder.x() += other.shoulder.x() > 0 ? -0.36f : 0.36f;
+    else
+      other.shoulder.y() += other.shoulder.y() > 0.15f ? -0.36f : 0.36f;
+    const SceneObject& hidden = scene.objects[script_->occluded_index];
+    const Eigen::Vector3f center = hidden.pose * hidden.shape.center();
+    const Eigen::Vector3f camera = CameraPose(scene.camera).translation();
+    const Eigen::Vector3f towards = (camera - center).normalized();
+    // Sweeping in and out: from 40 cm aside (in the image's horizontal) to in front.
+    const double in = std::clamp((t - towel.start) / kTowelSweep_s, 0.0, 1.0);
+    const double out = std::clamp((towel.end - t) / kTowelSweep_s, 0.0, 1.0);
+    Eigen::Vector3f aside = Eigen::Vector3f::UnitZ().cross(towards);
+    aside = aside.norm() > 1e-3f ? aside.normalized() : Eigen::Vector3f::UnitX();
+    const float off = 0.40f * static_cast<float>(1.0 - MinJerk(std::min(in, out)));
+    const auto parts = TowelParts(other, center + kTowelGap_m * towards + off * aside, towards);
+    scene.occluder.insert(scene.occluder.end(), parts.begin(), parts.end());
+  }
   return scene;
 }
 

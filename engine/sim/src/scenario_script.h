@@ -25,6 +25,8 @@ struct ScenarioScript {
   double duration = 0;
   TimeWindow action_window;
   TimeWindow hold_window;
+  TimeWindow occlusion_window;  // the towel (ScenarioOptions::occlusion_s); empty without one
+  int occluded_index = 0;       // the object the towel hides
   std::vector<SceneObject> objects;  // poses at t = 0
   std::vector<PoseTrack> tracks;     // one per object, same order
   PoseTrack hand;                    // the palm (grip point) position

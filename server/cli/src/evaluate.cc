@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/evaluation.h"
@@ -70,6 +71,8 @@ Json ScenarioJson(const pipeline::ScenarioEvaluation& e) {
   Json j{{"scenario", e.scenario}, {"seed", e.seed}};
   j.update(ScoresJson(e.scores));
   j["perception_failures"] = e.perception_failures;
+  j["merges"] = e.merges;
+  j["relabels"] = e.relabels;
   j["seconds"] = Round(e.seconds, 100);
   Json objects = Json::array();
   for (const pipeline::ObjectIdentity& o : e.scores.objects) {
@@ -161,6 +164,13 @@ po::options_description EvaluateFlags() {
       ("match-distance", po::value<double>()->default_value(0.05, "0.05"), "metres within which an anchor matches an object")
       ("min-visible-pixels", po::value<int>()->default_value(200),
        "an object counts in a frame when this many of its pixels have depth")
+      ("feedback", po::value<std::string>()->default_value("off"),
+       "anchoring: on: recognised actions and ConceptNet repair the anchors (paper 4.4; needs the action model, "
+       "--model-files or the built-in one, and uses the ConceptNet base in --db when it has edges)")
+      ("db", po::value<std::string>(), "anchoring --feedback on: the database with the imported ConceptNet base "
+       "(default DATA_DIR/anchord.db, the one serve uses)")
+      ("occlusion", po::value<double>()->default_value(0.0, "0"),
+       "anchoring: seconds the person's other hand holds a towel over the moved object, to break its track (0: none)")
       ("include-hand", "count the hand and arm as one more object (default: anchors on it are counted apart)")
       ("data", po::value<std::string>(), "learning: the data set (anchord dataset build)")
       ("models", po::value<std::string>()->default_value("hmm,crbm,lstm"), "learning: models to train")
@@ -202,6 +212,9 @@ int RunEvaluate(const po::variables_map& vm) {
     return UsageError("evaluate", "--min-visible-pixels must be at least 1, not " +
                                       std::to_string(options.min_visible_pixels));
   options.include_hand = vm.count("include-hand") > 0;
+  options.scenario.occlusion_s = vm["occlusion"].as<double>();
+  if (!(options.scenario.occlusion_s >= 0 && options.scenario.occlusion_s <= 5))
+    return UsageError("evaluate", "--occlusion must be in [0, 5] seconds");
   const std::string classifier = vm["classifier"].as<std::string>();
   if (classifier == "builtin") {
     Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
@@ -214,6 +227,43 @@ int RunEvaluate(const po::variables_map& vm) {
   } else if (classifier != "none") {
     return UsageError("evaluate", "--classifier '" + classifier + "' is not builtin or none");
   }
+  const std::string feedback = vm["feedback"].as<std::string>();
+  if (feedback != "on" && feedback != "off")
+    return UsageError("evaluate", "--feedback must be on or off, not '" + feedback + "'");
+  std::unique_ptr<affordance::KnowledgeBase> conceptnet;
+  std::uint64_t conceptnet_edges = 0;
+  if (feedback == "on") {
+    Result<std::shared_ptr<const learning::LoadedModel>> model =
+        LoadActionModel(vm, options.classifier, DefaultDataDir());
+    if (!model.ok()) {
+      std::cerr << "anchord evaluate: " << model.status().message() << "\n";
+      return kExitFailure;
+    }
+    options.feedback_model = *model;
+    const std::string db = vm.count("db") ? vm["db"].as<std::string>() : DefaultDataDir() + "/anchord.db";
+    if (std::filesystem::exists(db)) {
+      Result<std::unique_ptr<affordance::KnowledgeBase>> kb = affordance::KnowledgeBase::Open(db);
+      if (!kb.ok()) {
+        std::cerr << "anchord evaluate: " << kb.status().message() << "\n";
+        return kExitFailure;
+      }
+      conceptnet = std::move(kb).value();
+      conceptnet_edges = conceptnet->EdgeCount().value_or(0);
+    }
+    if (conceptnet_edges > 0) {
+      const affordance::KnowledgeBase* kb = conceptnet.get();
+      options.knowledge.affords = [kb](const std::string& category, const std::string& action) {
+        const Result<affordance::Affordance> a = kb->Affords(category, action);
+        return a.ok() ? a->score : 0.0;
+      };
+      options.knowledge.related = [kb](const std::string& a, const std::string& b) {
+        return kb->Relatedness(a, b).value_or(0.0);
+      };
+    }
+    std::cerr << "feedback on: " << options.feedback_model->classes.size() << "-action model, ConceptNet base with "
+              << conceptnet_edges << " edges" << (conceptnet_edges ? "" : " (none: the action model alone decides)")
+              << std::endl;
+  }
   options.on_scenario_start = [&options](int i, int n, const sim::Scenario& s) {
     int frames = s.FrameCount(options.fps);
     if (options.max_frames > 0) frames = std::min(frames, options.max_frames);
@@ -222,8 +272,8 @@ int RunEvaluate(const po::variables_map& vm) {
   };
   options.on_scenario_done = [](int i, int n, const pipeline::ScenarioEvaluation& e) {
     std::cerr << "scenario " << i + 1 << "/" << n << ": IDF1 " << Fixed(e.scores.idf1(), 3) << ", "
-              << e.scores.id_switches << " ID switches, " << e.scores.anchors << " anchors, " << Fixed(e.seconds, 1)
-              << " s" << std::endl;
+              << e.scores.id_switches << " ID switches, " << e.scores.anchors << " anchors, " << e.merges
+              << " merges, " << e.relabels << " relabels, " << Fixed(e.seconds, 1) << " s" << std::endl;
   };
 
   const Result<pipeline::AnchoringEvaluation> evaluation = pipeline::EvaluateAnchoring(options);
@@ -239,8 +289,18 @@ int RunEvaluate(const po::variables_map& vm) {
              {"match_distance_m", options.match_distance_m},
              {"min_visible_pixels", options.min_visible_pixels},
              {"include_hand", options.include_hand},
+             {"occlusion_s", options.scenario.occlusion_s},
+             {"feedback", feedback},
+             {"conceptnet_edges", conceptnet_edges},
              {"max_frames", options.max_frames}};
     out.update(ScoresJson(evaluation->totals));
+    int merges = 0, relabels = 0;
+    for (const pipeline::ScenarioEvaluation& e : evaluation->scenarios) {
+      merges += e.merges;
+      relabels += e.relabels;
+    }
+    out["merges"] = merges;
+    out["relabels"] = relabels;
     out["id_switches_per_scenario"] =
         Round(static_cast<double>(evaluation->totals.id_switches) / evaluation->scenarios.size(), 1e4);
     out["seconds"] = Round(evaluation->seconds, 100);
@@ -250,6 +310,14 @@ int RunEvaluate(const po::variables_map& vm) {
     std::cout << out.dump() << "\n";
   } else {
     std::cout << Table(*evaluation, options.match_distance_m);
+    if (feedback == "on") {
+      int merges = 0, relabels = 0;
+      for (const pipeline::ScenarioEvaluation& e : evaluation->scenarios) {
+        merges += e.merges;
+        relabels += e.relabels;
+      }
+      std::cout << "\nFeedback on: " << merges << " merges, " << relabels << " relabels.\n";
+    }
   }
   return kExitOk;
 }

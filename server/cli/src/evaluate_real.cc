@@ -106,6 +106,18 @@ int RunRealActionsEvaluation(const po::variables_map& vm) {
 
 namespace anchoring::cli {
 
+Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
+    const po::variables_map& vm, std::shared_ptr<const perception::Classifier> classifier, const std::string& data_dir) {
+  if (vm.count("model-files")) {
+    ANCHORING_ASSIGN_OR_RETURN(learning::LoadedModel m, learning::LoadModel(vm["model-files"].as<std::string>()));
+    return std::make_shared<const learning::LoadedModel>(std::move(m));
+  }
+  pipeline::BuiltinActionModelOptions builtin;
+  builtin.dataset.classifier = std::move(classifier);
+  builtin.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+  return pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir), builtin);
+}
+
 // anchord evaluate online-actions [--scenarios N] [--seed S] [--model-files M]:
 // online recognition as the daemon runs it, on N simulated scenarios
 // (cycling pour, stir, put, grate, slice; seeds S, S + 1, ... per action),
@@ -131,26 +143,12 @@ int RunOnlineActionsEvaluation(const po::variables_map& vm) {
     return kExitFailure;
   }
   options.classifier = *classifier;
-  std::shared_ptr<const learning::LoadedModel> model;
-  if (vm.count("model-files")) {
-    Result<learning::LoadedModel> m = learning::LoadModel(vm["model-files"].as<std::string>());
-    if (!m.ok()) {
-      std::cerr << "anchord evaluate: " << m.status().message() << "\n";
-      return kExitFailure;
-    }
-    model = std::make_shared<const learning::LoadedModel>(std::move(m).value());
-  } else {
-    pipeline::BuiltinActionModelOptions builtin;
-    builtin.dataset.classifier = *classifier;
-    builtin.progress = [](const std::string& line) { std::cerr << line << "\n"; };
-    Result<std::shared_ptr<const learning::LoadedModel>> m =
-        pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir), builtin);
-    if (!m.ok()) {
-      std::cerr << "anchord evaluate: " << m.status().message() << "\n";
-      return kExitFailure;
-    }
-    model = *m;
+  Result<std::shared_ptr<const learning::LoadedModel>> loaded = LoadActionModel(vm, *classifier, data_dir);
+  if (!loaded.ok()) {
+    std::cerr << "anchord evaluate: " << loaded.status().message() << "\n";
+    return kExitFailure;
   }
+  const std::shared_ptr<const learning::LoadedModel> model = *loaded;
   options.on_scenario = [](int i, int n, const std::string& name, std::uint64_t s, bool recognised) {
     std::cerr << "\r[" << i + 1 << "/" << n << "] " << name << " seed " << s << (recognised ? "" : " (pair not recognised)")
               << "          " << std::flush;

@@ -9,6 +9,7 @@
 
 #include "anchoring/learning/experiment.h"
 #include "anchoring/learning/model.h"
+#include "anchoring/perception/classifier.h"
 #include "commands.h"
 
 namespace anchoring::cli {
@@ -33,6 +34,12 @@ struct TrainedRun {
 Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& episodes, const std::string& kind,
                             const learning::ProtocolOptions& protocol, int max_epochs,
                             const learning::ModelSize& size = {});
+
+/// The action model of --model-files, or the built-in one (loaded from the
+/// data directory, or trained there first: about 5 minutes).
+Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
+    const po::variables_map& flags, std::shared_ptr<const perception::Classifier> classifier,
+    const std::string& data_dir);
 
 int RunLearningEvaluation(const po::variables_map& flags);
 int RunRealActionsEvaluation(const po::variables_map& flags);

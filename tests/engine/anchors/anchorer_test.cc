@@ -214,4 +214,71 @@ TEST(AnchorerTest, BadOptionsThrow) {
 }
 
 }  // namespace
+
+// Issue 7 (feedback, paper §4.4): a spoon's track breaks and a "nematode" is
+// acquired where it went; merged, the spoon's anchor takes the nematode's
+// samples, evidence and tracker, and the nematode goes with one merge event.
+TEST(AnchorerFeedbackTest, MergeJoinsTheFragmentIntoTheOlderAnchor) {
+  Anchorer anchorer(AnchorerOptions{});
+  for (int i = 0; i < 10; ++i) anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, kMugAt, 1)}));
+  const Eigen::Vector3f moved = kMugAt + Eigen::Vector3f(0.2f, 0, 0);
+  for (int i = 0; i < 5; ++i) anchorer.Update(At(1.5 + 0.1 * i, {MakePercept("nematode", 0.6f, moved, 2)}));
+  ASSERT_NE(anchorer.snapshot()->Find(AnchorId("nematode-1")), nullptr);
+
+  const Result<AnchorDelta> merged =
+      anchorer.Merge(AnchorId("nematode-1"), AnchorId("wooden-spoon-1"), TimeFromSeconds(1002), {{"action", "stir"}});
+  ASSERT_TRUE(merged.ok()) << merged.status();
+  ASSERT_EQ(Kinds(*merged), std::vector<std::string>{"merge:nematode-1"});
+  EXPECT_EQ(merged->events[0].details.at("into"), "wooden-spoon-1");
+  EXPECT_EQ(merged->events[0].details.at("action"), "stir");
+  EXPECT_EQ(merged->samples.size(), 5u);  // the fragment's samples, now the spoon's
+  for (const AnchorDelta::NewSample& s : merged->samples) EXPECT_EQ(s.anchor_id.value(), "wooden-spoon-1");
+
+  const std::shared_ptr<const AnchorSet> set = anchorer.snapshot();
+  EXPECT_EQ(set->Find(AnchorId("nematode-1")), nullptr);
+  const Anchor* spoon = set->Find(AnchorId("wooden-spoon-1"));
+  ASSERT_NE(spoon, nullptr);
+  EXPECT_EQ(spoon->observations, 15u);
+  EXPECT_EQ(spoon->volatile_attributes.at(kPositionAttribute).size(), 15u);
+  EXPECT_TRUE(spoon->last_position().isApprox(moved));
+  EXPECT_EQ(spoon->category, "wooden_spoon");  // 10 x 0.8 outweighs 5 x 0.6
+  EXPECT_NEAR(spoon->category_distribution.at("nematode"), 5 * 0.6 / 15, 1e-6);
+  // The nematode's tracker now measures the spoon.
+  EXPECT_EQ(Kinds(anchorer.Update(At(2.0, {MakePercept("nematode", 0.6f, moved, 2)}))),
+            std::vector<std::string>{"track:wooden-spoon-1"});
+}
+
+TEST(AnchorerFeedbackTest, MergeRefusesTwoObjectsSeenAtOnceAndUnknownAnchors) {
+  Anchorer anchorer(AnchorerOptions{});
+  anchorer.Update(At(0, {MakePercept("cup", 0.8f, kMugAt), MakePercept("plate", 0.8f, kMugAt + Eigen::Vector3f(0.5f, 0, 0))}));
+  const Result<AnchorDelta> both = anchorer.Merge(AnchorId("plate-1"), AnchorId("cup-1"), TimeFromSeconds(1000));
+  EXPECT_EQ(both.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(both.status().message(), "anchors plate-1 and cup-1 were seen at the same time: they are two objects");
+  EXPECT_EQ(anchorer.Merge(AnchorId("fork-1"), AnchorId("cup-1"), TimeFromSeconds(1000)).status().code(),
+            StatusCode::kNotFound);
+  EXPECT_EQ(anchorer.Merge(AnchorId("cup-1"), AnchorId("cup-1"), TimeFromSeconds(1000)).status().code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_NE(anchorer.snapshot()->Find(AnchorId("plate-1")), nullptr);  // nothing lost
+}
+
+TEST(AnchorerFeedbackTest, RelabelSticksUntilTheEvidenceOverturnsIt) {
+  Anchorer anchorer(AnchorerOptions{});
+  Percept p = MakePercept("", 0, kMugAt, 1);
+  p.categories = {{"fork", 0.5}, {"wooden_spoon", 0.4}};
+  anchorer.Update(At(0, {p}));
+  const Result<AnchorDelta> relabelled = anchorer.Relabel(AnchorId("fork-1"), "wooden_spoon", TimeFromSeconds(1000.1));
+  ASSERT_TRUE(relabelled.ok()) << relabelled.status();
+  ASSERT_EQ(Kinds(*relabelled), std::vector<std::string>{"relabel:fork-1"});
+  EXPECT_EQ(relabelled->events[0].details.at("from"), "fork");
+  EXPECT_EQ(relabelled->events[0].details.at("to"), "wooden_spoon");
+  EXPECT_EQ(anchorer.snapshot()->Find(AnchorId("fork-1"))->category, "wooden_spoon");
+  // One more percept of the same opinion keeps the relabel (0.6 + 0.4 against 0.5 + 0.5).
+  anchorer.Update(At(0.1, {p}));
+  EXPECT_EQ(anchorer.snapshot()->Find(AnchorId("fork-1"))->category, "wooden_spoon");
+  EXPECT_EQ(anchorer.Relabel(AnchorId("fork-1"), "wooden_spoon", TimeFromSeconds(1000.2)).status().code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_EQ(anchorer.Relabel(AnchorId("fork-1"), "", TimeFromSeconds(1000.2)).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
 }  // namespace anchoring::anchors

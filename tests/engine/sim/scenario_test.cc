@@ -170,6 +170,41 @@ TEST(ScenarioTest, BadNamesAndCountsAreInvalidArguments) {
   EXPECT_EQ(Scenario::Make("pour", 1, options)->objects().size(), 6u);
 }
 
+// Issue 7: the occluder set to break tracks. With occlusion_s, the other
+// hand's towel hides the moved object in the middle of the hold window (at
+// most a tenth of its pixels left), and not before or after; without it,
+// nothing changes. Out-of-range durations are invalid arguments.
+TEST(ScenarioTest, TheTowelHidesTheMovedObjectForTheOcclusion) {
+  Renderer renderer;
+  ScenarioOptions options;
+  options.occlusion_s = 1.5;
+  for (const std::string& name : ScenarioNames()) {
+    SCOPED_TRACE(name);
+    const Scenario plain = Scenario::Make(name, 1).value();
+    const Scenario towel = Scenario::Make(name, 1, options).value();
+    EXPECT_EQ(plain.occlusion_window().length(), 0.0);
+    const TimeWindow w = towel.occlusion_window();
+    EXPECT_NEAR(w.length(), 1.5 + 2 * 0.25, 1e-9);
+    EXPECT_NEAR(w.start + w.end, towel.hold_window().start + towel.hold_window().end, 1e-9);
+    auto moved_pixels = [&](const Scenario& s, double t) {
+      const Frame frame = RenderScenarioFrame(s, static_cast<int>(t * kFps), kFps, renderer);
+      for (const ObjectTruth& o : frame.truth->objects)
+        if (o.object_id == 1) return o.visible_pixels;
+      return -1;
+    };
+    const double mid = 0.5 * (w.start + w.end);
+    const int seen = moved_pixels(plain, mid), hidden = moved_pixels(towel, mid);
+    EXPECT_GT(seen, 300);
+    EXPECT_LE(hidden, seen / 10) << "of " << seen;
+    EXPECT_EQ(moved_pixels(towel, w.start - 0.2), moved_pixels(plain, w.start - 0.2));
+    EXPECT_EQ(moved_pixels(towel, w.end + 0.2), moved_pixels(plain, w.end + 0.2));
+  }
+  options.occlusion_s = 6;
+  const Status bad = Scenario::Make("pour", 1, options).status();
+  EXPECT_EQ(bad.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(bad.message(), "occlusion_s must be in [0, 5] seconds, not 6.000000");
+}
+
 // Each of the five actions renders every object with its truth: labels agree
 // with the pixel counts, every object is in view at the start, both objects
 // of interest are seen, and the hand and arm appear while the action runs.

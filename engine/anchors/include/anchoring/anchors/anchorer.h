@@ -82,6 +82,29 @@ class Anchorer {
 
   std::shared_ptr<const AnchorSet> snapshot() const { return snapshot_; }
 
+  /// Feedback from action recognition (paper §4.4, affordance/feedback.h):
+  /// `fragment` and `into` were one object, whose track broke. `into` takes
+  /// the fragment's observations: its position samples (appended, and in the
+  /// delta as samples of `into`, so the history holds the whole trajectory),
+  /// its category evidence (distributions averaged, weighted by their
+  /// observations), its tracker binding and its lifespan; the fragment is
+  /// removed. The delta has one merge event, on the fragment, with details
+  /// {"into": into} plus `details`. kNotFound naming the missing anchor;
+  /// kInvalidArgument when they are the same anchor or `into`'s last sample
+  /// is not older than the fragment's first (two anchors seen at once are
+  /// two objects).
+  Result<AnchorDelta> Merge(const AnchorId& fragment, const AnchorId& into, Time stamp,
+                            std::map<std::string, std::string> details = {});
+  /// Feedback: the anchor's category is `category` (e.g. the one that affords
+  /// the recognised action). Its distribution gives `category` the highest
+  /// mean by kRelabelMargin, so that later percepts must outweigh the
+  /// feedback to overturn it. One relabel event {"from", "to"} plus
+  /// `details`. kNotFound; kInvalidArgument for an empty category or the
+  /// category it already has.
+  Result<AnchorDelta> Relabel(const AnchorId& id, const std::string& category, Time stamp,
+                              std::map<std::string, std::string> details = {});
+  static constexpr double kRelabelMargin = 0.1;
+
   /// Continues from a previous run (the history store's last state): anchors
   /// come back as lost, without tracker bindings; counters keep symbols unique.
   void Restore(std::vector<Anchor> anchors, std::map<std::string, std::uint64_t> symbol_counters);

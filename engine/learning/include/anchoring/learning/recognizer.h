@@ -96,6 +96,7 @@ class ActionRecognizer {
   std::vector<PairRecognition> live() const;
   const std::deque<PairRecognition>& finished() const { return finished_; }
   const LoadedModel& model() const { return *model_; }
+  const std::shared_ptr<const LoadedModel>& model_ptr() const { return model_; }
 
  private:
   struct Track {  // one anchor's recent positions

@@ -24,6 +24,7 @@
 #include <string>
 #include <thread>
 
+#include "anchoring/affordance/feedback.h"
 #include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/status.h"
@@ -66,6 +67,11 @@ struct EngineOptions {
   /// The offline ConceptNet knowledge base (affordance/knowledge_base.h),
   /// usually the history's own database file; empty keeps none.
   std::string conceptnet_db;
+  /// Feedback of recognised actions into anchoring (paper §4.4,
+  /// affordance/feedback.h): merges and relabels, with the ConceptNet base's
+  /// affordance and relatedness when there is one. Needs action recognition.
+  bool feedback = true;
+  affordance::FeedbackOptions feedback_options;
 };
 
 /// The action model's state: none configured, being made (loaded or
@@ -202,6 +208,9 @@ class Engine {
   std::shared_ptr<const ActionsSnapshot> actions_;
   std::shared_ptr<const learning::LoadedModel> pending_model_;
   std::unique_ptr<learning::ActionRecognizer> recognizer_;  // pipeline thread only
+  std::unique_ptr<affordance::AnchorFeedback> feedback_;    // pipeline thread only; made with recognizer_
+  /// After recognition: the feedback's merges and relabels, applied to the anchorer.
+  std::vector<anchors::AnchorDelta> RepairAnchors(const PerceptSet& percepts);
   std::optional<perception::TableFrame> table_;             // pipeline thread only: the last table seen
   // Pipeline thread only: each recognised anchor's last category, and the
   // base's answer per (category, action), asked once.

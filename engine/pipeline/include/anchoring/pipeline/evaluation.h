@@ -36,6 +36,7 @@
 #include <string>
 #include <vector>
 
+#include "anchoring/affordance/feedback.h"
 #include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/ids.h"
 #include "anchoring/core/status.h"
@@ -182,6 +183,17 @@ struct AnchoringEvaluationOptions {
   /// "hand"); false (default): it is no object, and anchors on it are counted
   /// apart (hand_anchors), not as false anchors or false positives.
   bool include_hand = false;
+  /// Feedback from recognised actions into anchoring (issue 7; paper §4.4;
+  /// affordance/feedback.h). With a model, each scenario also runs the
+  /// online recogniser on the anchors (as the Engine does) and
+  /// AnchorFeedback, whose merges and relabels are applied to the Anchorer
+  /// as they are decided; from then on the frames report the merged anchor
+  /// and its corrected category (earlier frames are not rewritten). Null:
+  /// feedback off.
+  std::shared_ptr<const learning::LoadedModel> feedback_model;
+  affordance::CommonSense knowledge;  // ConceptNet's answers; empty: the action model alone decides
+  affordance::FeedbackOptions feedback;
+  learning::RecognizerOptions recognizer;
   /// Progress, e.g. for stderr: called before each scenario (index from 0)
   /// and after it, with its result.
   std::function<void(int index, int count, const sim::Scenario& scenario)> on_scenario_start;
@@ -194,6 +206,7 @@ struct ScenarioEvaluation {
   int frames = 0;
   int perception_failures = 0;  // frames whose perception failed (anchoring then saw no percepts, as in the Engine)
   double seconds = 0.0;         // wall time, rendering and perception included
+  int merges = 0, relabels = 0;  // feedback's decisions applied
   IdentityScores scores;
 };
 

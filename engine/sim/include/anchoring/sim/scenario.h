@@ -43,6 +43,14 @@ struct ScenarioOptions {
   /// -1: 2 to 4 distractors, drawn per seed. Otherwise exactly this many, in
   /// [0, 9], as far as they fit on the table.
   int distractors = -1;
+  /// The occluder set to break tracks (issue 7): when positive, the person's
+  /// other hand holds a towel between the camera and the moved object for
+  /// this many seconds in the middle of the hold window, while the object
+  /// moves; it sweeps in and out over 0.25 s. It is part of the occluder
+  /// (FrameTruth::kOccluderLabel). Longer than a tracker can coast (0.5 s),
+  /// it ends the object's track; the object comes back elsewhere, often
+  /// half-hidden and misclassified at first. 0 (default): no towel. In [0, 5].
+  double occlusion_s = 0.0;
 };
 
 /// The five scenario names, in the paper's order: pour, stir, put, grate, slice.
@@ -72,6 +80,9 @@ class Scenario {
   TimeWindow action_window() const;
   /// When the hand holds the moved object.
   TimeWindow hold_window() const;
+  /// When the towel hides the moved object (ScenarioOptions::occlusion_s),
+  /// sweeps included; empty (start = end = 0) without one.
+  TimeWindow occlusion_window() const;
   /// The two objects of interest: {moved object, other object}.
   std::vector<int> objects_of_interest() const;
   /// "far" (across the table), "left" or "right": where the person stands.

@@ -1,0 +1,142 @@
+// Feedback from recognised actions into anchoring (paper §4.4): while an
+// action is being recognised, decide which anchor is really involved, and
+// repair the anchoring errors that a broken track leaves: one object split
+// into an old anchor and a new one (the paper's "wooden spoon" whose track
+// is lost and a "nematode" acquired in its place, Figures 10B, 11).
+//
+// Per frame, AnchorFeedback::Update:
+//  1. Fragment candidates. When a new anchor N appears, each older anchor L
+//     that vanished shortly before (L last seen between min_gap_s and
+//     max_gap_s before N's first sighting) near where N appears (within
+//     reach_m of L's last position) may be the same object: the candidate
+//     "L + N", whose trajectory is L's followed by N's. A candidate is
+//     dropped when L is seen again after N appeared (two objects), or when
+//     N is older than candidate_window_s. The classifier must not rule out
+//     that N is L: N has L's category, or L's category has at least
+//     min_alternative of N's category distribution (a towel taken for a
+//     cutting board is no candidate for the spoon it hides).
+//  2. Candidates from pairs. For each live recognised pair (N, P) whose
+//     action A is announced with mean probability >= min_action_probability,
+//     and each fragment candidate L + N of an anchor of the pair, the pair
+//     "(L + N, P)" is classified by the action model (the recogniser's own
+//     online path replayed over the joined trajectory).
+//  3. Scores. A candidate's score is its probability of A plus, for the
+//     category c it would carry, affordance_weight x affords(c, A) +
+//     relatedness_weight x related(c, category of P) (ConceptNet, through the
+//     functions given: 0 when unknown). The merged candidate carries the
+//     better-scoring of L's and N's categories (L's on a tie: it saw the
+//     object before the break). Decision: merge when the merged candidate
+//     scores at least as much as N alone; N appearing where L vanished is
+//     itself evidence for the merge, and the action and ConceptNet break
+//     the tie against it only when they disagree.
+//  4. Relabel. After a merge, if the survivor's category is not the chosen
+//     one, relabel it. Without a fragment, an anchor of a recognised pair
+//     whose category does not afford A (score < 0.5) is relabelled to the
+//     category of its own distribution (probability >= min_alternative) that
+//     affords A best, when that one does (>= 0.5) and is more related to
+//     P's category than the current one: the classifier's second opinion,
+//     confirmed by commonsense on both counts.
+// Each anchor is decided once.
+//
+// Inputs:  the anchor set after this frame's anchoring, the recogniser's live
+//          pairs, the frame's time, and a camera-to-table transform (the
+//          action model works in the table frame).
+// Outputs: decisions, for the pipeline to apply with Anchorer::Merge and
+//          Anchorer::Relabel (which emit the merge and relabel events).
+// Not thread-safe: the pipeline thread calls Update.
+#ifndef ANCHORING_AFFORDANCE_FEEDBACK_H_
+#define ANCHORING_AFFORDANCE_FEEDBACK_H_
+
+#include <Eigen/Core>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "anchoring/anchors/anchor.h"
+#include "anchoring/learning/model.h"
+#include "anchoring/learning/recognizer.h"
+
+namespace anchoring::affordance {
+
+struct FeedbackOptions {
+  double min_gap_s = 0.1;
+  double max_gap_s = 5.0;
+  double reach_m = 0.35;
+  double candidate_window_s = 15.0;
+  double min_action_probability = 0.5;
+  int min_samples = 5;  // of the live pair, before it is acted on
+  double affordance_weight = 1.0;
+  double relatedness_weight = 0.5;
+  double min_alternative = 0.15;
+  /// The merge's prior: N appearing where L vanished is itself evidence.
+  double merge_prior = 0.3;
+  std::vector<std::string> ignored_categories = {"hand"};
+  learning::RecognizerOptions recognizer;  // for classifying merged candidates
+};
+
+struct FeedbackDecision {
+  enum class Kind { kMerge, kRelabel };
+  Kind kind = Kind::kMerge;
+  AnchorId anchor;        // merge: the fragment that goes (N); relabel: the anchor
+  AnchorId into;          // merge: the anchor it joins (L)
+  std::string category;   // relabel: the new category
+  std::string action;     // the recognised action that decided it
+  std::string partner;    // the pair's other anchor
+  double score = 0;       // the winning candidate's score
+  double alternative = 0; // the losing one's
+};
+const char* FeedbackDecisionName(FeedbackDecision::Kind kind);  // "merge", "relabel"
+
+/// Commonsense knowledge, asked by category name ("wooden_spoon"): does it
+/// afford the action (score in [0, 1]), how related are two concepts (in
+/// [0, 1]). Either may be empty: the term is then 0.
+struct CommonSense {
+  std::function<double(const std::string& category, const std::string& action)> affords;
+  std::function<double(const std::string& a, const std::string& b)> related;
+};
+
+class AnchorFeedback {
+ public:
+  /// `model` must be fitted (the recogniser's model). Throws ProgrammerError for a null model.
+  AnchorFeedback(std::shared_ptr<const learning::LoadedModel> model, CommonSense knowledge,
+                 FeedbackOptions options = {});
+
+  std::vector<FeedbackDecision> Update(const anchors::AnchorSet& anchors,
+                                       const std::vector<learning::PairRecognition>& live, Time stamp,
+                                       const std::function<Eigen::Vector3f(const Eigen::Vector3f&)>& to_table);
+
+  /// The action model's reading of one pair of trajectories (table frame,
+  /// seconds), replayed through the recogniser: the pair that `a`'s motion
+  /// starts with `b`, at its end; nullopt when none starts.
+  std::optional<learning::PairRecognition> ClassifyPair(
+      const std::vector<std::pair<double, Eigen::Vector3f>>& a, const std::string& a_category,
+      const std::vector<std::pair<double, Eigen::Vector3f>>& b, const std::string& b_category) const;
+
+ private:
+  struct Fragment {
+    AnchorId newer;
+    std::vector<AnchorId> older;  // nearest first
+    Time appeared{};
+  };
+  double Knowledge(const std::string& category, const std::string& action, const std::string& partner_category);
+  /// max over actions k of probabilities[k] + the best Knowledge of `categories` for k; and that k.
+  std::pair<double, int> BestReading(const Eigen::VectorXf& probabilities, const std::vector<std::string>& categories,
+                                     const std::string& partner_category);
+
+  std::shared_ptr<const learning::LoadedModel> model_;
+  CommonSense knowledge_;
+  FeedbackOptions options_;
+  std::set<AnchorId> known_;    // anchors seen by Update
+  std::set<AnchorId> decided_;  // anchors already merged or relabelled (or judged)
+  std::map<AnchorId, Fragment> fragments_;
+  std::map<AnchorId, double> last_tried_;  // seconds: when a fragment's merge was last weighed
+  std::map<std::pair<std::string, std::string>, double> affords_cache_, related_cache_;
+};
+
+}  // namespace anchoring::affordance
+
+#endif  // ANCHORING_AFFORDANCE_FEEDBACK_H_

@@ -1,0 +1,216 @@
+// Feedback from recognised actions into anchoring (affordance/feedback.h,
+// issue 7, paper §4.4): the paper's case, a wooden spoon whose track is lost
+// and a "nematode" acquired in its place while the person stirs; and the
+// cases where no repair is due.
+#include "anchoring/affordance/feedback.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace anchoring::affordance {
+namespace {
+
+using learning::OnlineState;
+
+// A stand-in for a fitted action model: "stir" grows more probable with every
+// sample it sees, so a longer trajectory (a merged one) reads as stirring;
+// a short one stays "put".
+class CountingModel final : public learning::ActionModel {
+ public:
+  struct State final : OnlineState {
+    int n = 0;
+  };
+  std::string kind() const override { return "counting"; }
+  Status Fit(const std::vector<learning::Sequence>&, const std::vector<learning::Sequence>&, int,
+             const learning::FitOptions&) override {
+    return OkStatus();
+  }
+  Eigen::MatrixXf Predict(const Eigen::MatrixXf& x) const override {
+    Eigen::MatrixXf out(x.rows(), 2);
+    for (int i = 0; i < x.rows(); ++i) out.row(i) = Probabilities(i + 1).transpose();
+    return out;
+  }
+  std::unique_ptr<OnlineState> Start() const override { return std::make_unique<State>(); }
+  Eigen::VectorXf Step(OnlineState& state, const Eigen::VectorXf&) const override {
+    return Probabilities(++static_cast<State&>(state).n);
+  }
+  int classes() const override { return 2; }
+  int input_width() const override { return learning::SignalsWidth(learning::Signals::kPosVel); }
+  std::string Serialize() const override { return "{}"; }
+  Status Deserialize(const std::string&) override { return OkStatus(); }
+
+ private:
+  static Eigen::VectorXf Probabilities(int n) {
+    const float stir = std::min(0.95f, 0.02f * static_cast<float>(n));
+    return Eigen::Vector2f(stir, 1.0f - stir);
+  }
+};
+
+std::shared_ptr<const learning::LoadedModel> Model() {
+  auto m = std::make_shared<learning::LoadedModel>();
+  m->model = std::make_unique<CountingModel>();
+  m->classes = {"stir", "put"};
+  m->preprocessing.signals = learning::Signals::kPosVel;
+  const int width = learning::SignalsWidth(learning::Signals::kPosVel);
+  m->preprocessing.mean = Eigen::VectorXf::Zero(width);
+  m->preprocessing.stddev = Eigen::VectorXf::Ones(width);
+  return m;
+}
+
+CommonSense Knowledge() {
+  CommonSense k;
+  k.affords = [](const std::string& category, const std::string& action) {
+    return category == "wooden_spoon" && action == "stir" ? 0.996 : 0.0;
+  };
+  k.related = [](const std::string& a, const std::string& b) {
+    return (a == "wooden_spoon" && b == "soup_bowl") || (a == "soup_bowl" && b == "wooden_spoon") ? 0.46 : 0.0;
+  };
+  return k;
+}
+
+const Eigen::Vector3f kBowl(0.0f, 0.0f, 1.0f);
+
+// The spoon circles in the bowl, 30 Hz, over [from, to] seconds.
+anchors::Anchor Moving(const std::string& id, const std::string& category, double from, double to,
+                       Eigen::Vector3f offset = Eigen::Vector3f::Zero()) {
+  anchors::Anchor a;
+  a.anchor_id = AnchorId(id);
+  a.category = category;
+  a.confidence = 0.7;
+  a.category_distribution = {{category, 0.7}};
+  a.created = TimeFromSeconds(from);
+  a.last_seen = TimeFromSeconds(to);
+  auto& series = a.volatile_attributes[anchors::kPositionAttribute];
+  for (double t = from; t <= to + 1e-9; t += 1.0 / 30) {
+    const Eigen::Vector3f p = kBowl + offset + Eigen::Vector3f(0.06f * std::sin(3 * t), 0.06f * std::cos(3 * t), 0);
+    series.push_back({TimeFromSeconds(t), {p.x(), p.y(), p.z()}});
+  }
+  a.observations = series.size();
+  return a;
+}
+
+anchors::Anchor Still(const std::string& id, const std::string& category, double from, double to) {
+  anchors::Anchor a = Moving(id, category, from, to);
+  for (anchors::Sample& s : a.volatile_attributes[anchors::kPositionAttribute]) s.values = {kBowl.x(), kBowl.y(), kBowl.z()};
+  return a;
+}
+
+// The nematode as the paper's CNN saw it: mostly a nematode, partly a spoon.
+anchors::Anchor Nematode(double from, double to, Eigen::Vector3f offset = Eigen::Vector3f::Zero()) {
+  anchors::Anchor a = Moving("nematode-1", "nematode", from, to, offset);
+  a.category_distribution = {{"nematode", 0.5}, {"wooden_spoon", 0.2}};
+  return a;
+}
+
+anchors::AnchorSet Set(std::vector<anchors::Anchor> anchors) {
+  anchors::AnchorSet set;
+  set.anchors = std::move(anchors);
+  std::sort(set.anchors.begin(), set.anchors.end(),
+            [](const anchors::Anchor& a, const anchors::Anchor& b) { return a.anchor_id < b.anchor_id; });
+  return set;
+}
+
+// The recogniser's reading of the fragment alone: a short pair, "put".
+learning::PairRecognition FragmentPair() {
+  learning::PairRecognition p;
+  p.a = "nematode-1";
+  p.b = "soup-bowl-1";
+  p.samples = p.averaged = 12;
+  p.mean = Eigen::Vector2f(0.24f, 0.76f);
+  p.current = p.mean;
+  return p;
+}
+
+Eigen::Vector3f Identity(const Eigen::Vector3f& p) { return p; }
+
+TEST(FeedbackTest, TheNematodeIsMergedIntoTheLostWoodenSpoon) {
+  AnchorFeedback feedback(Model(), Knowledge());
+  const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), Nematode(4.5, 6),
+                                      Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  const std::vector<FeedbackDecision> d = feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].kind, FeedbackDecision::Kind::kMerge);
+  EXPECT_EQ(d[0].anchor.value(), "nematode-1");
+  EXPECT_EQ(d[0].into.value(), "wooden-spoon-1");
+  EXPECT_EQ(d[0].category, "wooden_spoon");  // it affords stirring and relates to the bowl; a nematode does neither
+  EXPECT_EQ(d[0].action, "stir");
+  EXPECT_EQ(d[0].partner, "soup-bowl-1");
+  EXPECT_GT(d[0].score, d[0].alternative);
+  // Decided once.
+  EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(7.5), Identity).empty());
+}
+
+TEST(FeedbackTest, NoMergeWhenTheOlderAnchorIsSeenAgainOrFarAway) {
+  {
+    AnchorFeedback feedback(Model(), Knowledge());
+    // The spoon was seen after the nematode appeared: two objects.
+    const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 5), Nematode(4.5, 6),
+                                        Still("soup-bowl-1", "soup_bowl", 0, 6)});
+    EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity).empty());
+  }
+  {
+    AnchorFeedback feedback(Model(), Knowledge());
+    // The nematode appeared a metre from where the spoon vanished.
+    const anchors::AnchorSet set =
+        Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), Nematode(4.5, 6, Eigen::Vector3f(1, 0, 0)),
+             Still("soup-bowl-1", "soup_bowl", 0, 6)});
+    EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity).empty());
+  }
+  {
+    AnchorFeedback feedback(Model(), Knowledge());
+    // The classifier rules out that the newcomer is a spoon (a towel taken for a nematode).
+    anchors::Anchor towel = Nematode(4.5, 6);
+    towel.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
+    const anchors::AnchorSet set =
+        Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), towel, Still("soup-bowl-1", "soup_bowl", 0, 6)});
+    EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity).empty());
+  }
+  {
+    AnchorFeedback feedback(Model(), Knowledge());
+    // The spoon vanished 8 s before: too long ago.
+    const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 1), Nematode(9, 10.5),
+                                        Still("soup-bowl-1", "soup_bowl", 0, 10.5)});
+    EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(10.5), Identity).empty());
+  }
+}
+
+TEST(FeedbackTest, AnUnannouncedOrUnlikelyActionDecidesNothing) {
+  AnchorFeedback feedback(Model(), Knowledge());
+  const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), Nematode(4.5, 6),
+                                      Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  learning::PairRecognition early = FragmentPair();
+  early.samples = early.averaged = 2;  // before min_samples
+  EXPECT_TRUE(feedback.Update(set, {early}, TimeFromSeconds(6), Identity).empty());
+  learning::PairRecognition unsure = FragmentPair();
+  unsure.mean = Eigen::Vector2f(0.45f, 0.45f);  // below min_action_probability
+  EXPECT_TRUE(feedback.Update(set, {unsure}, TimeFromSeconds(6), Identity).empty());
+}
+
+TEST(FeedbackTest, AnAnchorThatDoesNotAffordTheActionTakesItsSecondCategoryThatDoes) {
+  AnchorFeedback feedback(Model(), Knowledge());
+  anchors::Anchor fork = Moving("fork-1", "fork", 0, 3);
+  fork.category_distribution = {{"fork", 0.5}, {"wooden_spoon", 0.3}, {"knife", 0.05}};
+  const anchors::AnchorSet set = Set({fork, Still("soup-bowl-1", "soup_bowl", 0, 3)});
+  learning::PairRecognition stir = FragmentPair();
+  stir.a = "fork-1";
+  stir.mean = Eigen::Vector2f(0.8f, 0.2f);
+  const std::vector<FeedbackDecision> d = feedback.Update(set, {stir}, TimeFromSeconds(3), Identity);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].kind, FeedbackDecision::Kind::kRelabel);
+  EXPECT_EQ(d[0].anchor.value(), "fork-1");
+  EXPECT_EQ(d[0].category, "wooden_spoon");
+  // Stirring with a beer bottle: the spoon is no closer kin to it than the
+  // fork; a misread action relabels nothing.
+  AnchorFeedback misread(Model(), Knowledge());
+  const anchors::AnchorSet with_bottle = Set({fork, Still("beer-bottle-1", "beer_bottle", 0, 3)});
+  learning::PairRecognition bottle = stir;
+  bottle.b = "beer-bottle-1";
+  EXPECT_TRUE(misread.Update(with_bottle, {bottle}, TimeFromSeconds(3), Identity).empty());
+  // Without commonsense there is no second opinion to take.
+  AnchorFeedback blind(Model(), CommonSense{});
+  EXPECT_TRUE(blind.Update(set, {stir}, TimeFromSeconds(3), Identity).empty());
+}
+
+}  // namespace
+}  // namespace anchoring::affordance

@@ -19,6 +19,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)                      # PCL's tracker (the benchmark baseline)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CURL REQUIRED)                        # the ConceptNet client (affordance)
 
 include(cmake/AnchoringHelpers.cmake)
 

@@ -1,7 +1,9 @@
 # affordance: the offline ConceptNet knowledge base (import, ConceptNet-style
 # queries, affordance of an action by a concept), paper §4.4; its tables live
 # in the daemon's database file (schema/sql/conceptnet.sql, compiled in).
-# Depends on: core, storage (SQLite). nlohmann-json PRIVATE.
+# Also the ConceptNet 5 web API client (libcurl), the cache of its answers
+# and the service that answers from upstream, cache or offline base.
+# Depends on: core, storage (SQLite). nlohmann-json and libcurl PRIVATE.
 file(READ "${PROJECT_SOURCE_DIR}/schema/sql/conceptnet.sql" conceptnet_sql)
 set(conceptnet_schema_cc "${CMAKE_CURRENT_BINARY_DIR}/conceptnet_schema.cc")
 file(CONFIGURE OUTPUT "${conceptnet_schema_cc}" CONTENT
@@ -13,6 +15,7 @@ extern const char* const kConceptNetSchema = R\"anchord_sql(@conceptnet_sql@)anc
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/schema/sql/conceptnet.sql")
 
 anchoring_add_library(affordance
-  SRCS    src/knowledge_base.cc ${conceptnet_schema_cc}
+  SRCS    src/knowledge_base.cc src/affordance_scoring.cc src/conceptnet_client.cc src/conceptnet_cache.cc
+          src/conceptnet.cc ${conceptnet_schema_cc}
   PUBLIC  anchoring::core
-  PRIVATE anchoring::storage nlohmann_json::nlohmann_json)
+  PRIVATE anchoring::storage nlohmann_json::nlohmann_json CURL::libcurl Threads::Threads)

@@ -19,3 +19,15 @@ CREATE TABLE IF NOT EXISTS conceptnet_edges (
 ) WITHOUT ROWID;
 CREATE INDEX IF NOT EXISTS conceptnet_by_start ON conceptnet_edges (start_concept, rel);
 CREATE INDEX IF NOT EXISTS conceptnet_by_end ON conceptnet_edges (end_concept, rel);
+-- The cache of upstream answers (affordance::ConceptNetCache): one row per
+-- normalised request (path + sorted query, "/c/en/spoon?limit=1000").
+-- kind 'positive' keeps the body; 'not_found' (404) and 'empty' (no edges)
+-- are negative entries with an empty body. Times are Unix seconds; a row
+-- past expires_at is stale: served only while upstream cannot answer.
+CREATE TABLE IF NOT EXISTS conceptnet_cache (
+  request    TEXT PRIMARY KEY,
+  kind       TEXT NOT NULL CHECK (kind IN ('positive', 'not_found', 'empty')),
+  body       TEXT NOT NULL DEFAULT '',
+  fetched_at INTEGER NOT NULL,
+  expires_at INTEGER NOT NULL
+) WITHOUT ROWID;

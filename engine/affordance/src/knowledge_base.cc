@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "anchoring/affordance/affordance_scoring.h"
 #include "anchoring/storage/sqlite.h"
+#include "text.h"
 
 namespace anchoring::affordance {
 
@@ -21,66 +23,12 @@ namespace {
 using storage::Database;
 using storage::Statement;
 
-// The relations that carry affordance evidence, and their weights.
-const std::map<std::string, double>& EvidenceRelations() {
-  static const std::map<std::string, double> kRelations = {
-      {"/r/UsedFor", 1.0}, {"/r/CapableOf", 1.0}, {"/r/ReceivesAction", 0.8}, {"/r/RelatedTo", 0.5}};
-  return kRelations;
-}
-constexpr double kIsADiscount = 0.8;
-constexpr double kAffordsAt = 0.5;
-constexpr std::size_t kMaxEvidenceEdges = 20;
-
-std::vector<std::string> Split(const std::string& path, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : path) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
-// "/c/en/spoon/n/wn" -> "/c/en/spoon"; anything else is returned as is.
-std::string Concept(const std::string& uri) {
-  const std::vector<std::string> parts = Split(uri, '/');  // "", "c", "en", "spoon", ...
-  if (parts.size() >= 4 && parts[0].empty() && parts[1] == "c") return "/c/" + parts[2] + "/" + parts[3];
-  return uri;
-}
-bool English(const std::string& uri) { return uri.rfind("/c/en/", 0) == 0; }
-std::string TermLabel(const std::string& uri) {
-  const std::vector<std::string> parts = Split(uri, '/');
-  std::string term = parts.size() >= 4 ? parts[3] : uri;
-  std::replace(term.begin(), term.end(), '_', ' ');
-  return term;
-}
-
-// The words of a label, lower-case letters only.
-std::vector<std::string> Words(const std::string& text) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : text) {
-    if (std::isalpha(static_cast<unsigned char>(c))) {
-      cur += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    } else if (!cur.empty()) {
-      out.push_back(cur);
-      cur.clear();
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
-
-bool NamesAction(const std::string& label, const std::string& stem) {
-  for (const std::string& w : Words(label))
-    if (Stem(w) == stem) return true;
-  return false;
-}
+using internal::Concept;
+using internal::English;
+using internal::NamesAction;
+using internal::Split;
+using internal::TermLabel;
+using internal::Words;
 
 // One CSV line (RFC 4180 quoting, no line breaks inside fields).
 Result<std::vector<std::string>> CsvFields(const std::string& line) {
@@ -184,51 +132,34 @@ struct KnowledgeBase::Impl {
     return out;
   }
 
-  // The evidence that `concept_uri` affords the action of `stem`: (edge, contribution).
-  Result<std::vector<std::pair<Edge, double>>> Evidence(const std::string& concept_uri, const std::string& stem,
-                                                        double discount) const {
-    std::vector<std::pair<Edge, double>> out;
+  // The edges that can be evidence for `concept_uri`: outgoing evidence
+  // relations, then incoming RelatedTo (affordance_scoring.h reads them).
+  Result<ConceptEdges> EvidenceEdges(const std::string& concept_uri) const {
+    ConceptEdges c;
+    c.concept_uri = concept_uri;
     ANCHORING_ASSIGN_OR_RETURN(
-        std::vector<Edge> from,
+        c.edges,
         Select("start_concept = ? AND rel IN ('/r/UsedFor', '/r/CapableOf', '/r/ReceivesAction', '/r/RelatedTo')",
                {concept_uri}, 100000));
-    for (Edge& e : from)
-      if (NamesAction(e.end_label, stem) || NamesAction(TermLabel(e.end), stem))
-        out.emplace_back(e, EvidenceRelations().at(e.rel) * e.weight * discount);
     ANCHORING_ASSIGN_OR_RETURN(std::vector<Edge> to, Select("end_concept = ? AND rel = '/r/RelatedTo'", {concept_uri}, 100000));
-    for (Edge& e : to)
-      if (NamesAction(e.start_label, stem) || NamesAction(TermLabel(e.start), stem))
-        out.emplace_back(e, EvidenceRelations().at(e.rel) * e.weight * discount);
-    return out;
+    for (Edge& e : to) c.edges.push_back(std::move(e));
+    return c;
   }
 
   Result<Affordance> Affords(const std::string& concept_text, const std::string& action) const {
-    Affordance a;
-    a.concept_uri = ConceptUri(concept_text);
-    const std::vector<std::string> words = Words(action.rfind("/c/", 0) == 0 ? TermLabel(action) : action);
-    if (words.empty()) return InvalidArgumentError("action '" + action + "' has no word").WithDetail("field", "action");
-    if (a.concept_uri == "/c/en/") return InvalidArgumentError("concept '" + concept_text + "' has no word").WithDetail("field", "concept");
-    const std::string stem = Stem(words.front());
-    a.action_stem = stem;
-    ANCHORING_ASSIGN_OR_RETURN(auto evidence, Evidence(a.concept_uri, stem, 1.0));
-    ANCHORING_ASSIGN_OR_RETURN(std::vector<Edge> parents,
+    ANCHORING_ASSIGN_OR_RETURN(const std::string stem, ActionStem(action));
+    const std::string concept_uri = ConceptUri(concept_text);
+    if (concept_uri == "/c/en/") return InvalidArgumentError("concept '" + concept_text + "' has no word").WithDetail("field", "concept");
+    ANCHORING_ASSIGN_OR_RETURN(ConceptEdges concept_edges, EvidenceEdges(concept_uri));
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<Edge> isa,
                                Select("start_concept = ? AND rel = '/r/IsA' AND end_concept LIKE '/c/en/%'",
-                                      {a.concept_uri}, 100000));
-    std::set<std::string> seen = {a.concept_uri};
-    for (const Edge& p : parents) {
-      const std::string parent = Concept(p.end);
-      if (!seen.insert(parent).second) continue;
-      ANCHORING_ASSIGN_OR_RETURN(auto inherited, Evidence(parent, stem, kIsADiscount));
-      if (!inherited.empty()) a.via.push_back(parent);
-      for (auto& e : inherited) evidence.push_back(std::move(e));
+                                      {concept_uri}, 100000));
+    std::vector<ConceptEdges> parents;
+    for (const std::string& parent : IsAParents(concept_uri, isa)) {
+      ANCHORING_ASSIGN_OR_RETURN(ConceptEdges p, EvidenceEdges(parent));
+      parents.push_back(std::move(p));
     }
-    std::stable_sort(evidence.begin(), evidence.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
-    double sum = 0;
-    for (const auto& [e, c] : evidence) sum += c;
-    a.score = 1.0 - std::exp(-sum);
-    a.affords = a.score >= kAffordsAt;
-    for (std::size_t i = 0; i < evidence.size() && i < kMaxEvidenceEdges; ++i) a.edges.push_back(evidence[i].first);
-    return a;
+    return ScoreAffordance(concept_edges, stem, parents);
   }
 };
 

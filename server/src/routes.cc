@@ -17,6 +17,7 @@ void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptio
                         [&engine](const ApiRequest& r) { return ConceptNetQuery(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/relatedness",
                         [&engine](const ApiRequest& r) { return ConceptNetRelatedness(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/conceptnet/uri", [&engine](const ApiRequest& r) { return ConceptNetUri(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/c/{language}/{term}",
                         [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
 }

@@ -10,8 +10,9 @@
 #include <filesystem>
 
 #include "anchoring/affordance/knowledge_base.h"
-#include "served_engine.h"
 #include "anchoring/testing/data.h"
+#include "anchoring/testing/fake_conceptnet.h"
+#include "served_engine.h"
 
 namespace anchoring::server {
 namespace {
@@ -27,7 +28,7 @@ class NoFrames final : public sensor::FrameSource {
 
 class AffordancesApiTest : public ::testing::Test {
  protected:
-  void Start(bool import) {
+  void Start(bool import, const std::string& upstream = "", bool offline = false) {
     if (import) {
       auto kb = affordance::KnowledgeBase::Open(served_.db());
       ASSERT_TRUE(kb.ok()) << kb.status();
@@ -36,6 +37,9 @@ class AffordancesApiTest : public ::testing::Test {
     pipeline::EngineOptions options;
     options.db_path = served_.db();
     options.conceptnet_db = served_.db();
+    options.conceptnet_url = upstream;
+    options.conceptnet_offline = offline;
+    options.conceptnet_client.max_attempts = 1;
     ASSERT_TRUE(served_.Start(std::make_unique<NoFrames>(), options, clock_).ok());
   }
   client::Response Get(const std::string& target, int want_status = 200) { return served_.Get(target, want_status); }
@@ -96,6 +100,80 @@ TEST_F(AffordancesApiTest, MissingParametersAreA400AndAnEmptyBaseSaysHowToFillIt
   const json empty = Get("/api/v1/affordances?concept=spoon&action=stir", 503).json();
   EXPECT_NE(empty["error"]["message"].get<std::string>().find("anchord conceptnet import"), std::string::npos)
       << empty.dump();
+}
+
+// The fake ConceptNet upstream on loopback, answering from the small inline
+// CSV (no shared data needed); the daemon's own offline base stays empty.
+class UpstreamApiTest : public AffordancesApiTest {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("anchord_api_upstream_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    testing::WriteSmallConceptNetCsv(dir_ / "kitchen.csv");
+    auto kb = affordance::KnowledgeBase::Open((dir_ / "upstream.db").string());
+    ASSERT_TRUE(kb.ok()) << kb.status();
+    upstream_ = std::move(*kb);
+    ASSERT_TRUE(upstream_->Import(dir_ / "kitchen.csv").ok());
+    fake_ = std::make_unique<testing::FakeConceptNet>(*upstream_);
+    ASSERT_TRUE(fake_->Start().ok());
+  }
+  void TearDown() override {
+    fake_->Stop();
+    std::filesystem::remove_all(dir_);
+  }
+  std::filesystem::path dir_;
+  std::unique_ptr<affordance::KnowledgeBase> upstream_;
+  std::unique_ptr<testing::FakeConceptNet> fake_;
+};
+
+// X-Anchord-Source says upstream for the first answer, cache for the
+// second; health counts the requests and shows the breaker.
+TEST_F(UpstreamApiTest, SourceHeaderIsUpstreamThenCache) {
+  Start(false, fake_->url());
+  const client::Response first = Get("/api/v1/affordances?concept=knife&action=slice");
+  EXPECT_EQ(first.headers.at("x-anchord-source"), "upstream");
+  EXPECT_EQ(first.json()["source"], "upstream");
+  EXPECT_TRUE(first.json()["affords"].get<bool>()) << first.body;
+  const client::Response second = Get("/api/v1/affordances?concept=knife&action=slice");
+  EXPECT_EQ(second.headers.at("x-anchord-source"), "cache");
+  EXPECT_EQ(second.json()["source"], "cache");
+  EXPECT_EQ(second.json()["score"], first.json()["score"]);
+
+  const client::Response node = Get("/api/v1/conceptnet/c/en/knife?limit=2");
+  EXPECT_EQ(node.headers.at("x-anchord-source"), "upstream");
+  EXPECT_EQ(node.json()["edges"].size(), 2u);
+  EXPECT_EQ(Get("/api/v1/conceptnet/c/en/knife?limit=2").headers.at("x-anchord-source"), "cache");
+  const client::Response related = Get("/api/v1/conceptnet/relatedness?node1=knife&node2=fork");
+  EXPECT_EQ(related.headers.at("x-anchord-source"), "upstream");
+  EXPECT_EQ(related.json()["measure"], "conceptnet");
+  const client::Response uri = Get("/api/v1/conceptnet/uri?language=en&text=Wooden%20Spoon");
+  EXPECT_EQ(uri.json()["@id"], "/c/en/wooden_spoon") << uri.body;
+  EXPECT_EQ(uri.headers.at("x-anchord-source"), "upstream");
+
+  const json health = Get("/api/v1/health").json()["conceptnet"];
+  EXPECT_EQ(health["offline"], false) << health.dump();
+  EXPECT_EQ(health["upstream"], fake_->url());
+  EXPECT_EQ(health["breaker"], "closed");
+  EXPECT_EQ(health["upstream_requests"].get<std::uint64_t>(), fake_->requests());
+  EXPECT_EQ(health["cache_hits"].get<std::uint64_t>(), 2u);
+}
+
+// --conceptnet-offline with an upstream configured: offline, and the fake
+// sees no request; bad input is a 400 naming the field.
+TEST_F(UpstreamApiTest, OfflineFlagNeverAsksUpstreamAndBadInputNamesTheField) {
+  folder_ = dir_ / "kitchen.csv";
+  Start(true, fake_->url(), /*offline=*/true);
+  const client::Response a = Get("/api/v1/affordances?concept=wooden_spoon&action=stir");
+  EXPECT_EQ(a.headers.at("x-anchord-source"), "offline");
+  EXPECT_EQ(a.json()["source"], "offline");
+  EXPECT_TRUE(a.json()["affords"].get<bool>()) << a.body;
+  EXPECT_EQ(Get("/api/v1/conceptnet/uri?language=en&text=Wooden%20Spoon").headers.at("x-anchord-source"), "offline");
+  EXPECT_EQ(fake_->requests(), 0u);
+  EXPECT_EQ(Get("/api/v1/health").json()["conceptnet"]["offline"], true);
+  EXPECT_EQ(Get("/api/v1/conceptnet/uri?language=en", 400).json()["error"]["details"]["field"], "text");
+  EXPECT_EQ(Get("/api/v1/conceptnet/uri?language=E!&text=spoon", 400).json()["error"]["details"]["field"], "language");
+  EXPECT_EQ(Get("/api/v1/affordances?concept=%20&action=stir", 400).json()["error"]["details"]["field"], "concept");
 }
 
 }  // namespace

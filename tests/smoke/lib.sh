@@ -7,7 +7,8 @@ skip() { echo "SKIP: $*"; exit 77; }
 # waits until it logs the port, and sets PID and PORT.
 start_daemon() {
   local log=$1; shift
-  "$ANCHORD" serve --port 0 "$@" >"$log" 2>&1 &
+  # --conceptnet-offline: smoke tests talk to loopback only, never the public API.
+  "$ANCHORD" serve --port 0 --conceptnet-offline "$@" >"$log" 2>&1 &
   PID=$!
   for _ in $(seq 100); do
     PORT=$(sed -n 's|.*serving http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$log" | head -n1)

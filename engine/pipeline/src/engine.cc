@@ -43,9 +43,14 @@ Result<std::unique_ptr<Engine>> Engine::Open(std::unique_ptr<sensor::FrameSource
   if (!options.db_path.empty()) {
     ANCHORING_ASSIGN_OR_RETURN(store, history::Store::Open(options.db_path, options.store));
   }
-  std::unique_ptr<affordance::KnowledgeBase> conceptnet;
+  std::unique_ptr<affordance::ConceptNet> conceptnet;
   if (!options.conceptnet_db.empty()) {
-    ANCHORING_ASSIGN_OR_RETURN(conceptnet, affordance::KnowledgeBase::Open(options.conceptnet_db));
+    affordance::ConceptNetOptions cn;
+    cn.db_path = options.conceptnet_db;
+    cn.offline = options.conceptnet_offline || options.conceptnet_url.empty();
+    cn.client = options.conceptnet_client;
+    cn.client.base_url = options.conceptnet_url;
+    ANCHORING_ASSIGN_OR_RETURN(conceptnet, affordance::ConceptNet::Open(cn));
   }
   auto engine = std::unique_ptr<Engine>(new Engine(std::move(source), options, clock, std::move(store)));
   engine->conceptnet_ = std::move(conceptnet);
@@ -171,13 +176,24 @@ std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, cons
   const auto category = category_of_.find(anchor_id);
   if (category == category_of_.end() || category->second.empty()) return std::nullopt;
   const auto key = std::make_pair(category->second, action);
-  if (const auto known = affords_.find(key); known != affords_.end()) return known->second;
-  // Asked once per pair of names (a base imported while the daemon runs is
-  // used after a restart).
-  std::optional<double> score;
-  if (Result<affordance::Affordance> a = Affords(category->second, action); a.ok()) score = a->score;
-  affords_[key] = score;
-  return score;
+  const auto now = std::chrono::steady_clock::now();
+  auto known = affords_.find(key);
+  if (known != affords_.end() && (known->second.final || now - known->second.asked < std::chrono::seconds(1)))
+    return known->second.score;
+  // Wait 0: the pipeline thread never blocks on the network; the service
+  // fetches in the background and a later frame reads its cache.
+  KnownAffordance k;
+  k.asked = now;
+  if (Result<affordance::Sourced<affordance::Affordance>> a = Affords(category->second, action, std::chrono::milliseconds(0));
+      a.ok()) {
+    k.score = a->value.score;
+    k.final = a->source == affordance::Source::kUpstream || a->source == affordance::Source::kCache ||
+              conceptnet_->health().offline;
+  } else {
+    k.final = conceptnet_->health().offline;  // an empty base stays empty until a restart
+  }
+  affords_[key] = k;
+  return k.score;
 }
 
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
@@ -352,27 +368,37 @@ Status Engine::FlushHistory() { return store_ ? store_->Flush() : OkStatus(); }
 Status Engine::ConceptNetReady() const {
   if (!conceptnet_)
     return FailedPreconditionError("anchord keeps no ConceptNet knowledge base in this run (start it with --db)");
-  ANCHORING_ASSIGN_OR_RETURN(std::uint64_t edges, conceptnet_->EdgeCount());
-  if (edges == 0)
-    return UnavailableError("the offline ConceptNet base in " + options_.conceptnet_db +
-                            " is empty: import ConceptNet's assertions dump with 'anchord conceptnet import FILE --db " +
-                            options_.conceptnet_db + "'");
   return OkStatus();
 }
 
-Result<affordance::Affordance> Engine::Affords(const std::string& concept_term, const std::string& action) const {
+Result<affordance::Sourced<affordance::Affordance>> Engine::Affords(const std::string& concept_term,
+                                                                    const std::string& action,
+                                                                    std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Affords(concept_term, action);
+  return conceptnet_->Affords(concept_term, action, wait);
 }
 
-Result<std::vector<affordance::Edge>> Engine::ConceptNetQuery(const affordance::EdgeQuery& query) const {
+Result<affordance::Sourced<std::vector<affordance::Edge>>> Engine::ConceptNetQuery(const affordance::EdgeQuery& query,
+                                                                                   std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Query(query);
+  return conceptnet_->Query(query, wait);
 }
 
-Result<double> Engine::ConceptNetRelatedness(const std::string& a, const std::string& b) const {
+Result<affordance::Sourced<affordance::RelatednessValue>> Engine::ConceptNetRelatedness(
+    const std::string& a, const std::string& b, std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Relatedness(a, b);
+  return conceptnet_->Relatedness(a, b, wait);
+}
+
+Result<affordance::Sourced<std::string>> Engine::ConceptNetUri(const std::string& language, const std::string& text,
+                                                               std::chrono::milliseconds wait) const {
+  ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
+  return conceptnet_->Uri(language, text, wait);
+}
+
+std::optional<affordance::ConceptNetHealth> Engine::ConceptNetHealth() const {
+  if (!conceptnet_) return std::nullopt;
+  return conceptnet_->health();
 }
 
 void Engine::LogStats(std::stop_token stop) {

@@ -102,6 +102,8 @@ const std::vector<Bench>& Benches() {
       {"perception", "segmentation, tracking and classification of sim frames vs stock PCL", &RunPerceptionBench},
       {"history", "SQLite history: 20 anchors at 30 frames/s, 10 minutes; reads of one anchor", &RunHistoryBench},
       {"learning", "fit times of the three action models on a data set (--data), and online inference", &RunLearningBench},
+      {"conceptnet", "affordance answer latency with ConceptNet upstream offline, down and slow (--data: offline base)",
+       &RunConceptNetBench},
   };
   return kBenches;
 }
@@ -111,10 +113,10 @@ const std::vector<Bench>& Benches() {
 po::options_description BenchFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history, learning")
+      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history, learning, conceptnet")
       ("frames", po::value<int>()->default_value(300), "frames to measure")
       ("objects", po::value<int>()->default_value(6), "sim: objects on the table, besides the hand and arm")
-      ("data", po::value<std::string>(), "learning: the data set (anchord dataset build)");
+      ("data", po::value<std::string>(), "learning: the data set (anchord dataset build); conceptnet: the offline base to import");
   return d;
 }
 

@@ -57,6 +57,7 @@ int RunConceptNet(const po::variables_map& flags);
 int RunPerceptionBench(const po::variables_map& flags);
 int RunHistoryBench(const po::variables_map& flags);
 int RunLearningBench(const po::variables_map& flags);
+int RunConceptNetBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);

@@ -37,6 +37,8 @@ struct ServeConfig {
   perception::DnnClassifierOptions dnn;
   bool track = true;
   std::string actions = "builtin";  // builtin, none, or a model file
+  bool conceptnet_offline = false;
+  std::string conceptnet_url;
 };
 
 // "104,117,123": the per-channel mean the network subtracts, in its channel order.
@@ -104,6 +106,10 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   if (c.actions.empty()) return InvalidArgumentError("--actions is empty; give builtin, none or a model file");
   if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))
     return InvalidArgumentError("--actions '" + c.actions + "' is not builtin, none or a model file (anchord train)");
+  c.conceptnet_offline = vm.count("conceptnet-offline") > 0;
+  c.conceptnet_url = vm["conceptnet-url"].as<std::string>();
+  if (c.conceptnet_url.rfind("http://", 0) != 0 && c.conceptnet_url.rfind("https://", 0) != 0)
+    return InvalidArgumentError("--conceptnet-url '" + c.conceptnet_url + "' is not an http:// or https:// URL");
   return c;
 }
 
@@ -146,6 +152,11 @@ po::options_description ServeFlags() {
       ("actions", po::value<std::string>()->default_value("builtin"),
        "online action recognition: builtin (an LSTM trained on the simulated kitchen, in the background at first "
        "start, about 4 min, cached in DATA_DIR/models), none, or a model file from anchord train")
+      ("conceptnet-url", po::value<std::string>()->default_value(affordance::kConceptNetPublicApi),
+       "the ConceptNet 5 web API asked for affordances, queries and relatedness when the cache (in --db) has no "
+       "fresh answer; answers come from upstream, the cache or the offline base (X-Anchord-Source says which)")
+      ("conceptnet-offline", "never ask the ConceptNet web API: answer from the cache and the offline base "
+       "(anchord conceptnet import) only")
       ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
   return d;
 }
@@ -191,7 +202,9 @@ int RunServe(const po::variables_map& vm) {
   pipeline::EngineOptions engine_options;
   engine_options.playback = config.playback;
   engine_options.db_path = config.db;
-  engine_options.conceptnet_db = config.db;  // the offline ConceptNet base shares the history's file
+  engine_options.conceptnet_db = config.db;  // the offline ConceptNet base and the cache share the history's file
+  engine_options.conceptnet_url = config.conceptnet_url;
+  engine_options.conceptnet_offline = config.conceptnet_offline;
   engine_options.perceiver.track = config.track;
   if (config.classifier == "builtin") {
     const std::filesystem::path model = BuiltinClassifierPath(config.data_dir);

@@ -1,6 +1,8 @@
 // GET /api/v1/affordances and the ConceptNet proxy /api/v1/conceptnet/...,
-// answered from the offline knowledge base (the X-Anchord-Source header says
-// so; the upstream client and its cache are not built yet).
+// answered by the engine's ConceptNet service from upstream, its cache or
+// the offline base (affordance/conceptnet.h): the X-Anchord-Source header
+// (and "source" in the bodies that have one) says which. A request waits at
+// most ConceptNet::kProxyWait (50 ms) for upstream.
 #include "handlers/handlers.h"
 #include "json_codec.h"
 
@@ -10,7 +12,9 @@ namespace {
 
 constexpr std::size_t kMaxEdges = 1000;
 
-Reply Offline(nlohmann::json body) { return Reply{std::move(body), {{"X-Anchord-Source", "offline"}}}; }
+Reply Sourced(nlohmann::json body, affordance::Source source) {
+  return Reply{std::move(body), {{"X-Anchord-Source", affordance::SourceName(source)}}};
+}
 
 Result<std::string> RequiredQuery(const ApiRequest& request, const char* name) {
   const auto value = OptionalQuery(request, name);
@@ -43,15 +47,17 @@ Result<Reply> GetAffordance(const ApiRequest& request, const pipeline::Engine& e
   ANCHORING_RETURN_IF_ERROR(RejectQuery(request, {"concept", "action"}));
   ANCHORING_ASSIGN_OR_RETURN(std::string concept_term, RequiredQuery(request, "concept"));
   ANCHORING_ASSIGN_OR_RETURN(std::string action, RequiredQuery(request, "action"));
-  ANCHORING_ASSIGN_OR_RETURN(affordance::Affordance a, engine.Affords(concept_term, action));
-  return Offline({{"concept", a.concept_uri},
+  ANCHORING_ASSIGN_OR_RETURN(auto answer, engine.Affords(concept_term, action));
+  const affordance::Affordance& a = answer.value;
+  return Sourced({{"concept", a.concept_uri},
                   {"action", action},
                   {"action_stem", a.action_stem},
                   {"affords", a.affords},
                   {"score", a.score},
                   {"via", a.via},
                   {"edges", EdgesJson(a.edges)},
-                  {"source", "offline"}});
+                  {"source", affordance::SourceName(answer.source)}},
+                 answer.source);
 }
 
 Result<Reply> ConceptNetQuery(const ApiRequest& request, const pipeline::Engine& engine) {
@@ -66,14 +72,14 @@ Result<Reply> ConceptNetQuery(const ApiRequest& request, const pipeline::Engine&
     q.rel = rel->rfind("/r/", 0) == 0 ? *rel : "/r/" + *rel;
   }
   ANCHORING_ASSIGN_OR_RETURN(q.limit, LimitQuery(request, 50, kMaxEdges));
-  ANCHORING_ASSIGN_OR_RETURN(std::vector<affordance::Edge> edges, engine.ConceptNetQuery(q));
+  ANCHORING_ASSIGN_OR_RETURN(auto edges, engine.ConceptNetQuery(q));
   std::string id = "/query";
   char sep = '?';
   for (const auto& [k, v] : request.query) {
     id += sep + k + "=" + v;
     sep = '&';
   }
-  return Offline({{"@id", id}, {"edges", EdgesJson(edges)}});
+  return Sourced({{"@id", id}, {"edges", EdgesJson(edges.value)}}, edges.source);
 }
 
 Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& engine) {
@@ -82,18 +88,27 @@ Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& 
   affordance::EdgeQuery q;
   q.node = uri;
   ANCHORING_ASSIGN_OR_RETURN(q.limit, LimitQuery(request, 50, kMaxEdges));
-  ANCHORING_ASSIGN_OR_RETURN(std::vector<affordance::Edge> edges, engine.ConceptNetQuery(q));
-  return Offline({{"@id", uri}, {"edges", EdgesJson(edges)}});
+  ANCHORING_ASSIGN_OR_RETURN(auto edges, engine.ConceptNetQuery(q));
+  return Sourced({{"@id", uri}, {"edges", EdgesJson(edges.value)}}, edges.source);
 }
 
 Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::Engine& engine) {
   ANCHORING_RETURN_IF_ERROR(RejectQuery(request, {"node1", "node2"}));
   ANCHORING_ASSIGN_OR_RETURN(std::string node1, RequiredQuery(request, "node1"));
   ANCHORING_ASSIGN_OR_RETURN(std::string node2, RequiredQuery(request, "node2"));
-  ANCHORING_ASSIGN_OR_RETURN(double value, engine.ConceptNetRelatedness(node1, node2));
-  return Offline({{"@id", "/relatedness?node1=" + affordance::ConceptUri(node1) + "&node2=" + affordance::ConceptUri(node2)},
-                  {"value", value},
-                  {"measure", "graph"}});
+  ANCHORING_ASSIGN_OR_RETURN(auto related, engine.ConceptNetRelatedness(node1, node2));
+  return Sourced({{"@id", "/relatedness?node1=" + affordance::ConceptUri(node1) + "&node2=" + affordance::ConceptUri(node2)},
+                  {"value", related.value.value},
+                  {"measure", related.value.measure}},
+                 related.source);
+}
+
+Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine) {
+  ANCHORING_RETURN_IF_ERROR(RejectQuery(request, {"language", "text"}));
+  ANCHORING_ASSIGN_OR_RETURN(std::string language, RequiredQuery(request, "language"));
+  ANCHORING_ASSIGN_OR_RETURN(std::string text, RequiredQuery(request, "text"));
+  ANCHORING_ASSIGN_OR_RETURN(auto uri, engine.ConceptNetUri(language, text));
+  return Sourced({{"@id", uri.value}}, uri.source);
 }
 
 }  // namespace anchoring::server

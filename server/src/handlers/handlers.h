@@ -26,14 +26,18 @@ Result<nlohmann::json> ListEvents(const ApiRequest& request, const pipeline::Eng
 /// GET /api/v1/actions (?anchor_id= keeps the actions that anchor takes part in)
 Result<nlohmann::json> ListActions(const ApiRequest& request, const pipeline::Engine& engine);
 
-/// GET /api/v1/affordances?concept=wooden_spoon&action=stir (the offline base)
+/// GET /api/v1/affordances?concept=wooden_spoon&action=stir (upstream, cache or offline base;
+/// X-Anchord-Source and "source" say which)
 Result<Reply> GetAffordance(const ApiRequest& request, const pipeline::Engine& engine);
 /// GET /api/v1/conceptnet/query?start=&end=&rel=&node=&other=&limit= and
-/// /api/v1/conceptnet/c/{language}/{term}: ConceptNet's own answers, from the offline base.
+/// /api/v1/conceptnet/c/{language}/{term}: ConceptNet's own answers (X-Anchord-Source).
 Result<Reply> ConceptNetQuery(const ApiRequest& request, const pipeline::Engine& engine);
 Result<Reply> ConceptNetNode(const ApiRequest& request, const pipeline::Engine& engine);
-/// GET /api/v1/conceptnet/relatedness?node1=&node2= (from the graph; KnowledgeBase::Relatedness)
+/// GET /api/v1/conceptnet/relatedness?node1=&node2= (upstream's, measure "conceptnet"; else the
+/// offline graph's, measure "graph")
 Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/conceptnet/uri?language=en&text=Wooden Spoon -> {"@id": "/c/en/wooden_spoon"}
+Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine);
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);

@@ -24,7 +24,7 @@
 #include <string>
 #include <thread>
 
-#include "anchoring/affordance/knowledge_base.h"
+#include "anchoring/affordance/conceptnet.h"
 #include "anchoring/anchors/anchorer.h"
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
@@ -63,9 +63,16 @@ struct EngineOptions {
   /// detections never do): the plane through the camera with this normal;
   /// the default is a level camera's up, -y (y points down in the image).
   Eigen::Vector4f fallback_table_plane = Eigen::Vector4f(0, -1, 0, 0);
-  /// The offline ConceptNet knowledge base (affordance/knowledge_base.h),
-  /// usually the history's own database file; empty keeps none.
+  /// The offline ConceptNet knowledge base (affordance/knowledge_base.h)
+  /// and the cache of upstream answers, usually the history's own database
+  /// file; empty keeps none.
   std::string conceptnet_db;
+  /// The ConceptNet web API asked when the cache has no answer
+  /// (affordance/conceptnet.h); empty, or conceptnet_offline, asks none.
+  std::string conceptnet_url;
+  bool conceptnet_offline = false;
+  /// Client options other than the URL (timeouts, retries, breaker, rate).
+  affordance::ConceptNetClientOptions conceptnet_client;
 };
 
 /// The action model's state: none configured, being made (loaded or
@@ -163,11 +170,23 @@ class Engine {
   /// Waits until the history has committed everything so far.
   Status FlushHistory();
 
-  // The offline ConceptNet base (paper §4.4). kFailedPrecondition without
-  // one; kUnavailable while it holds no edge (nothing imported yet).
-  Result<affordance::Affordance> Affords(const std::string& concept_term, const std::string& action) const;
-  Result<std::vector<affordance::Edge>> ConceptNetQuery(const affordance::EdgeQuery& query) const;
-  Result<double> ConceptNetRelatedness(const std::string& a, const std::string& b) const;
+  // ConceptNet (paper §4.4): upstream, its cache or the offline base, the
+  // answer saying which (affordance/conceptnet.h); a caller waits at most
+  // `wait` for upstream. kFailedPrecondition without a database;
+  // kUnavailable when nothing answered and the offline base is empty.
+  Result<affordance::Sourced<affordance::Affordance>> Affords(
+      const std::string& concept_term, const std::string& action,
+      std::chrono::milliseconds wait = affordance::ConceptNet::kProxyWait) const;
+  Result<affordance::Sourced<std::vector<affordance::Edge>>> ConceptNetQuery(
+      const affordance::EdgeQuery& query, std::chrono::milliseconds wait = affordance::ConceptNet::kProxyWait) const;
+  Result<affordance::Sourced<affordance::RelatednessValue>> ConceptNetRelatedness(
+      const std::string& a, const std::string& b,
+      std::chrono::milliseconds wait = affordance::ConceptNet::kProxyWait) const;
+  Result<affordance::Sourced<std::string>> ConceptNetUri(
+      const std::string& language, const std::string& text,
+      std::chrono::milliseconds wait = affordance::ConceptNet::kProxyWait) const;
+  /// The service's counters; nullopt without a database.
+  std::optional<affordance::ConceptNetHealth> ConceptNetHealth() const;
 
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
@@ -186,7 +205,7 @@ class Engine {
   Clock& clock_;
   sensor::Player player_;
   std::unique_ptr<history::Store> store_;  // null without history
-  std::unique_ptr<affordance::KnowledgeBase> conceptnet_;  // null without one
+  std::unique_ptr<affordance::ConceptNet> conceptnet_;  // null without a database
   Status ConceptNetReady() const;
   perception::Perceiver perceiver_;        // pipeline thread only
   anchors::Anchorer anchorer_;             // pipeline thread only
@@ -204,9 +223,16 @@ class Engine {
   std::unique_ptr<learning::ActionRecognizer> recognizer_;  // pipeline thread only
   std::optional<perception::TableFrame> table_;             // pipeline thread only: the last table seen
   // Pipeline thread only: each recognised anchor's last category, and the
-  // base's answer per (category, action), asked once.
+  // service's answer per (category, action): kept when it came from
+  // upstream or the cache, asked again (wait 0) at most once a second while
+  // it came from the offline base or a stale entry.
   std::map<std::string, std::string> category_of_;
-  std::map<std::pair<std::string, std::string>, std::optional<double>> affords_;
+  struct KnownAffordance {
+    std::optional<double> score;
+    bool final = false;
+    std::chrono::steady_clock::time_point asked;
+  };
+  std::map<std::pair<std::string, std::string>, KnownAffordance> affords_;
   std::optional<double> CategoryAffords(const std::string& anchor_id, const std::string& action);
   std::jthread pipeline_thread_;
   std::jthread stats_thread_;

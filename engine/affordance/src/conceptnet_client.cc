@@ -295,7 +295,34 @@ ConceptNetClient::Attempt ConceptNetClient::Perform(const std::string& url) {
   curl_easy_setopt(curl, CURLOPT_XFERINFOFUNCTION, &OnProgress);
   curl_easy_setopt(curl, CURLOPT_XFERINFODATA, &cancelled_);
   curl_easy_setopt(curl, CURLOPT_ERRORBUFFER, error);
-  a.curl = curl_easy_perform(curl);
+  // A multi handle polled in 20 ms slices rather than curl_easy_perform:
+  // Cancel() is then seen within 20 ms even while the server sends nothing
+  // (the progress callback alone runs only about once a second when idle).
+  CURLM* multi = curl_multi_init();
+  curl_multi_add_handle(multi, curl);
+  int running = 1;
+  a.curl = CURLE_OK;
+  bool finished = false;
+  while (!finished) {
+    if (curl_multi_perform(multi, &running) != CURLM_OK) {
+      a.curl = CURLE_FAILED_INIT;
+      break;
+    }
+    if (running == 0) {
+      int left = 0;
+      while (CURLMsg* m = curl_multi_info_read(multi, &left))
+        if (m->msg == CURLMSG_DONE) a.curl = m->data.result;
+      finished = true;
+      break;
+    }
+    if (cancelled_.load()) {
+      a.curl = CURLE_ABORTED_BY_CALLBACK;
+      break;
+    }
+    curl_multi_poll(multi, nullptr, 0, 20, nullptr);
+  }
+  curl_multi_remove_handle(multi, curl);
+  curl_multi_cleanup(multi);
   curl_easy_getinfo(curl, CURLINFO_RESPONSE_CODE, &a.http);
   if (a.curl != CURLE_OK) a.error = error[0] ? error : curl_easy_strerror(a.curl);
   curl_slist_free_all(headers);

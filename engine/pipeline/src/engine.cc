@@ -171,6 +171,11 @@ RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vec
 
 }  // namespace
 
+// How often the pipeline asks again for an affordance that came from the
+// offline base (upstream not answered yet): each ask costs the offline
+// scoring on this thread (about 4 ms on the shared kitchen edges).
+constexpr std::chrono::seconds kReaskAffordance{5};
+
 std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, const std::string& action) {
   if (!conceptnet_ || action.empty()) return std::nullopt;
   const auto category = category_of_.find(anchor_id);
@@ -178,7 +183,7 @@ std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, cons
   const auto key = std::make_pair(category->second, action);
   const auto now = std::chrono::steady_clock::now();
   auto known = affords_.find(key);
-  if (known != affords_.end() && (known->second.final || now - known->second.asked < std::chrono::seconds(1)))
+  if (known != affords_.end() && (known->second.final || now - known->second.asked < kReaskAffordance))
     return known->second.score;
   // Wait 0: the pipeline thread never blocks on the network; the service
   // fetches in the background and a later frame reads its cache.

@@ -224,7 +224,7 @@ class Engine {
   std::optional<perception::TableFrame> table_;             // pipeline thread only: the last table seen
   // Pipeline thread only: each recognised anchor's last category, and the
   // service's answer per (category, action): kept when it came from
-  // upstream or the cache, asked again (wait 0) at most once a second while
+  // upstream or the cache, asked again (wait 0) at most every 5 s while
   // it came from the offline base or a stale entry.
   std::map<std::string, std::string> category_of_;
   struct KnownAffordance {

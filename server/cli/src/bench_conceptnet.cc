@@ -12,8 +12,10 @@
 // 5 actions. Prints one JSON line: median, p95 and max in ms per case.
 //
 // Not measured here: the pipeline's frame rate on the simulated kitchen
-// with recognition feeding CategoryAffords (it needs the built-in action
-// model, minutes to train); the pipeline's call is the "pipeline" latency.
+// with recognition feeding CategoryAffords (it needs an action model, which
+// takes minutes to train); README's Performance section measures it with
+// anchord serve, offline against a black-hole upstream. The pipeline's own
+// call is the "pipeline" latency here.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>

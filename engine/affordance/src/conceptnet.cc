@@ -38,6 +38,7 @@ struct ConceptNet::Impl {
   struct Job {
     ConceptNetRequest request;
     bool prefetch_parents = false;  // an affordance's concept: queue its IsA parents once fetched
+    int waiters = 0;                // callers waiting for it now (they ask for the parents themselves)
     bool done = false;
     Status status;
     CacheEntry entry;
@@ -97,7 +98,9 @@ struct ConceptNet::Impl {
     ++cache_misses;
     if (std::shared_ptr<Job> job = Enqueue(request, prefetch_parents)) {
       std::unique_lock lock(mutex);
+      ++job->waiters;
       finished.wait_until(lock, deadline, [&] { return job->done || stopped; });
+      --job->waiters;
       if (job->done && job->status.ok()) return Answer{job->entry, Source::kUpstream};
     }
     if (cached) {
@@ -164,6 +167,10 @@ struct ConceptNet::Impl {
         job->status = status;
         job->entry = std::move(entry);
         jobs.erase(key);
+        // A caller still waiting gets the answer and asks for the parents
+        // itself (so its answer is "upstream" throughout); with none (wait
+        // 0, or the wait ran out) they are fetched for the next call.
+        if (job->waiters > 0) parents.clear();
       }
       finished.notify_all();
       if (parents.size() > options.max_isa_parents) parents.resize(options.max_isa_parents);

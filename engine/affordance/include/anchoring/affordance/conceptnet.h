@@ -19,7 +19,9 @@
 // blocks on the network), then answers from the cache or the offline base
 // while the fetch goes on and fills the cache for the next call. Successful
 // answers are cached (an empty edge list or a 404 as a negative entry);
-// failures are not.
+// failures are not. When a concept's fetch completes with no caller waiting
+// (wait 0, or the wait ran out), the worker also queues its IsA parents, so
+// that the next affordance call finds them all cached.
 //
 // Thread-safety: every method may be called from any thread. Stop() (or the
 // destructor) cancels the transfer in flight and joins the worker promptly.

@@ -10,7 +10,9 @@
 
 #include <filesystem>
 #include <thread>
+#include <tuple>
 
+#include "anchoring/testing/data.h"
 #include "anchoring/testing/fake_conceptnet.h"
 
 namespace anchoring::affordance {
@@ -230,6 +232,33 @@ TEST_F(ConceptNetServiceTest, StaleCacheWhenUpstreamFailsAndAnEmptyBaseSaysHowTo
   EXPECT_EQ(service_->Affords("fork", "  ", kLongWait).status().details().at("field"), "action");
   EXPECT_EQ(service_->Uri("EN!", "fork", kLongWait).status().details().at("field"), "language");
   EXPECT_EQ(service_->Uri("en", "", kLongWait).status().details().at("field"), "text");
+}
+
+// The fake upstream serving the real ConceptNet edges of ../shared/data
+// (the 2020 API answers for 31 kitchen concepts): the paper's Table 3
+// answers come from upstream, then the cache, as they do offline.
+TEST_F(ConceptNetServiceTest, RealEdgesFromUpstreamAffordAsOffline) {
+  ANCHORING_SHARED_DATA_OR_SKIP(folder, "conceptnet/kitchen_robot_kg_requests_output");
+  fake_->Stop();
+  auto kb = KnowledgeBase::Open((dir_ / "real_upstream.db").string());
+  ASSERT_TRUE(kb.ok()) << kb.status();
+  ASSERT_TRUE((*kb)->Import(folder).ok());
+  FakeConceptNet real(**kb);
+  ASSERT_TRUE(real.Start().ok());
+  ConceptNetOptions o = Options();
+  o.client.base_url = real.url();
+  Open(o);
+  for (const auto& [concept_term, action, affords] :
+       std::vector<std::tuple<std::string, std::string, bool>>{
+           {"wooden spoon", "stir", true}, {"knife", "slice", true}, {"nematode", "stir", false}}) {
+    Result<Sourced<Affordance>> a = service_->Affords(concept_term, action, kLongWait);
+    ASSERT_TRUE(a.ok()) << a.status();
+    EXPECT_EQ(a->source, Source::kUpstream) << concept_term;
+    EXPECT_EQ(a->value.affords, affords) << concept_term << " " << action << ": " << a->value.score;
+    EXPECT_EQ(a->value.affords, (*kb)->Affords(concept_term, action)->affords) << "as the offline base says";
+    EXPECT_EQ(service_->Affords(concept_term, action, kLongWait)->source, Source::kCache) << concept_term;
+  }
+  service_.reset();
 }
 
 }  // namespace

@@ -44,9 +44,14 @@ Result<std::unique_ptr<Engine>> Engine::Open(std::unique_ptr<sensor::FrameSource
   if (!options.db_path.empty()) {
     ANCHORING_ASSIGN_OR_RETURN(store, history::Store::Open(options.db_path, options.store));
   }
-  std::unique_ptr<affordance::KnowledgeBase> conceptnet;
+  std::unique_ptr<affordance::ConceptNet> conceptnet;
   if (!options.conceptnet_db.empty()) {
-    ANCHORING_ASSIGN_OR_RETURN(conceptnet, affordance::KnowledgeBase::Open(options.conceptnet_db));
+    affordance::ConceptNetOptions cn;
+    cn.db_path = options.conceptnet_db;
+    cn.offline = options.conceptnet_offline || options.conceptnet_url.empty();
+    cn.client = options.conceptnet_client;
+    cn.client.base_url = options.conceptnet_url;
+    ANCHORING_ASSIGN_OR_RETURN(conceptnet, affordance::ConceptNet::Open(cn));
   }
   auto engine = std::unique_ptr<Engine>(new Engine(std::move(source), options, clock, std::move(store)));
   engine->conceptnet_ = std::move(conceptnet);
@@ -167,31 +172,52 @@ RecognizedAction ToRecognized(const learning::PairRecognition& p, const std::vec
 
 }  // namespace
 
+// How often the pipeline asks again for an affordance that came from the
+// offline base (upstream not answered yet): each ask costs the offline
+// scoring on this thread (about 4 ms on the shared kitchen edges).
+constexpr std::chrono::seconds kReaskAffordance{5};
+
 std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, const std::string& action) {
   if (!conceptnet_ || action.empty()) return std::nullopt;
   const auto category = category_of_.find(anchor_id);
   if (category == category_of_.end() || category->second.empty()) return std::nullopt;
   const auto key = std::make_pair(category->second, action);
-  if (const auto known = affords_.find(key); known != affords_.end()) return known->second;
-  // Asked once per pair of names (a base imported while the daemon runs is
-  // used after a restart).
-  std::optional<double> score;
-  if (Result<affordance::Affordance> a = Affords(category->second, action); a.ok()) score = a->score;
-  affords_[key] = score;
-  return score;
+  const auto now = std::chrono::steady_clock::now();
+  auto known = affords_.find(key);
+  if (known != affords_.end() && (known->second.final || now - known->second.asked < kReaskAffordance))
+    return known->second.score;
+  // Wait 0: the pipeline thread never blocks on the network; the service
+  // fetches in the background and a later frame reads its cache.
+  KnownAffordance k;
+  k.asked = now;
+  if (Result<affordance::Sourced<affordance::Affordance>> a = Affords(category->second, action, std::chrono::milliseconds(0));
+      a.ok()) {
+    k.score = a->value.score;
+    k.final = a->source == affordance::Source::kUpstream || a->source == affordance::Source::kCache ||
+              conceptnet_->health().offline;
+  } else {
+    k.final = conceptnet_->health().offline;  // an empty base stays empty until a restart
+  }
+  affords_[key] = k;
+  return k.score;
 }
 
 std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percepts) {
   if (!recognizer_ || !options_.feedback) return {};
   if (!feedback_) {
     affordance::CommonSense knowledge;
-    if (conceptnet_ && ConceptNetReady().ok()) {
-      const affordance::KnowledgeBase* kb = conceptnet_.get();
-      knowledge.affords = [kb](const std::string& category, const std::string& action) {
-        const Result<affordance::Affordance> a = kb->Affords(category, action);
-        return a.ok() ? a->score : 0.0;
+    if (conceptnet_) {
+      // The pipeline thread never waits for upstream (wait 0): the cache or
+      // the offline base answers; AnchorFeedback keeps each answer.
+      const affordance::ConceptNet* cn = conceptnet_.get();
+      knowledge.affords = [cn](const std::string& category, const std::string& action) {
+        const auto a = cn->Affords(category, action, std::chrono::milliseconds(0));
+        return a.ok() ? a->value.score : 0.0;
       };
-      knowledge.related = [kb](const std::string& a, const std::string& b) { return kb->Relatedness(a, b).value_or(0.0); };
+      knowledge.related = [cn](const std::string& a, const std::string& b) {
+        const auto r = cn->Relatedness(a, b, std::chrono::milliseconds(0));
+        return r.ok() ? std::max(0.0, r->value.value) : 0.0;  // upstream's is in [-1, 1]
+      };
     }
     affordance::FeedbackOptions options = options_.feedback_options;
     options.recognizer = options_.recognizer;
@@ -389,27 +415,37 @@ Status Engine::FlushHistory() { return store_ ? store_->Flush() : OkStatus(); }
 Status Engine::ConceptNetReady() const {
   if (!conceptnet_)
     return FailedPreconditionError("anchord keeps no ConceptNet knowledge base in this run (start it with --db)");
-  ANCHORING_ASSIGN_OR_RETURN(std::uint64_t edges, conceptnet_->EdgeCount());
-  if (edges == 0)
-    return UnavailableError("the offline ConceptNet base in " + options_.conceptnet_db +
-                            " is empty: import ConceptNet's assertions dump with 'anchord conceptnet import FILE --db " +
-                            options_.conceptnet_db + "'");
   return OkStatus();
 }
 
-Result<affordance::Affordance> Engine::Affords(const std::string& concept_term, const std::string& action) const {
+Result<affordance::Sourced<affordance::Affordance>> Engine::Affords(const std::string& concept_term,
+                                                                    const std::string& action,
+                                                                    std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Affords(concept_term, action);
+  return conceptnet_->Affords(concept_term, action, wait);
 }
 
-Result<std::vector<affordance::Edge>> Engine::ConceptNetQuery(const affordance::EdgeQuery& query) const {
+Result<affordance::Sourced<std::vector<affordance::Edge>>> Engine::ConceptNetQuery(const affordance::EdgeQuery& query,
+                                                                                   std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Query(query);
+  return conceptnet_->Query(query, wait);
 }
 
-Result<double> Engine::ConceptNetRelatedness(const std::string& a, const std::string& b) const {
+Result<affordance::Sourced<affordance::RelatednessValue>> Engine::ConceptNetRelatedness(
+    const std::string& a, const std::string& b, std::chrono::milliseconds wait) const {
   ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
-  return conceptnet_->Relatedness(a, b);
+  return conceptnet_->Relatedness(a, b, wait);
+}
+
+Result<affordance::Sourced<std::string>> Engine::ConceptNetUri(const std::string& language, const std::string& text,
+                                                               std::chrono::milliseconds wait) const {
+  ANCHORING_RETURN_IF_ERROR(ConceptNetReady());
+  return conceptnet_->Uri(language, text, wait);
+}
+
+std::optional<affordance::ConceptNetHealth> Engine::ConceptNetHealth() const {
+  if (!conceptnet_) return std::nullopt;
+  return conceptnet_->health();
 }
 
 void Engine::LogStats(std::stop_token stop) {

@@ -159,11 +159,11 @@ TEST(FeedbackTest, NoMergeWhenTheOlderAnchorIsSeenAgainOrFarAway) {
   }
   {
     AnchorFeedback feedback(Model(), Knowledge());
-    // The classifier rules out that the newcomer is a spoon (a towel taken for a nematode).
-    anchors::Anchor towel = Nematode(4.5, 6);
-    towel.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
+    // The classifier rules out that the newcomer is a spoon.
+    anchors::Anchor sure = Nematode(4.5, 6);
+    sure.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
     const anchors::AnchorSet set =
-        Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), towel, Still("soup-bowl-1", "soup_bowl", 0, 6)});
+        Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), sure, Still("soup-bowl-1", "soup_bowl", 0, 6)});
     EXPECT_TRUE(feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity).empty());
   }
   {

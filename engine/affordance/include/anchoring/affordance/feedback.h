@@ -11,24 +11,25 @@
 //     reach_m of L's last position) may be the same object: the candidate
 //     "L + N", whose trajectory is L's followed by N's. A candidate is
 //     dropped when L is seen again after N appeared (two objects), or when
-//     N is older than candidate_window_s. The classifier must not rule out
-//     that N is L: N has L's category, or L's category has at least
-//     min_alternative of N's category distribution (a towel taken for a
-//     cutting board is no candidate for the spoon it hides).
+//     N is older than candidate_window_s. And the classifier must not rule
+//     out that N is L: N has L's category, or L's category has at least
+//     min_alternative of N's category distribution (the towel that hides a
+//     spoon, taken for a cutting board, is no candidate for the spoon).
 //  2. Candidates from pairs. For each live recognised pair (N, P) whose
 //     action A is announced with mean probability >= min_action_probability,
 //     and each fragment candidate L + N of an anchor of the pair, the pair
 //     "(L + N, P)" is classified by the action model (the recogniser's own
 //     online path replayed over the joined trajectory).
-//  3. Scores. A candidate's score is its probability of A plus, for the
-//     category c it would carry, affordance_weight x affords(c, A) +
-//     relatedness_weight x related(c, category of P) (ConceptNet, through the
-//     functions given: 0 when unknown). The merged candidate carries the
-//     better-scoring of L's and N's categories (L's on a tie: it saw the
-//     object before the break). Decision: merge when the merged candidate
-//     scores at least as much as N alone; N appearing where L vanished is
-//     itself evidence for the merge, and the action and ConceptNet break
-//     the tie against it only when they disagree.
+//  3. Scores. A reading of a candidate is, for each action k, its mean
+//     probability of k plus, for the best of the categories it may carry,
+//     affordance_weight x affords(c, k) + relatedness_weight x related(c,
+//     category of P) (ConceptNet, through the functions given: 0 when
+//     unknown; relatedness counts only between different categories); its
+//     score is the best reading. N alone carries N's category; "L + N"
+//     carries L's or N's, whichever ConceptNet favours for its action (L's
+//     on a tie: it saw the object before the break), and gets merge_prior
+//     on top: N appearing where L vanished is itself evidence. Decision:
+//     merge when "L + N" scores at least as much as N alone.
 //  4. Relabel. After a merge, if the survivor's category is not the chosen
 //     one, relabel it. Without a fragment, an anchor of a recognised pair
 //     whose category does not afford A (score < 0.5) is relabelled to the
@@ -36,7 +37,9 @@
 //     affords A best, when that one does (>= 0.5) and is more related to
 //     P's category than the current one: the classifier's second opinion,
 //     confirmed by commonsense on both counts.
-// Each anchor is decided once.
+// A fragment is weighed at most once a second, until it is merged or leaves
+// its window; an anchor is merged or relabelled at most once, and the second
+// opinion is asked once per anchor.
 //
 // Inputs:  the anchor set after this frame's anchoring, the recogniser's live
 //          pairs, the frame's time, and a camera-to-table transform (the

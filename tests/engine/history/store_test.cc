@@ -110,6 +110,47 @@ TEST_F(StoreTest, RecordsAnchorsSamplesAndEvents) {
   EXPECT_EQ(store->Events(orange)->size(), 2u);
 }
 
+// Issue 7: the feedback's repairs are kept. A spoon's track breaks and a
+// "nematode" is acquired where it went; merged and relabelled, the history
+// has the merge and relabel events, the nematode deleted, and the spoon's
+// trajectory through the nematode's samples.
+TEST_F(StoreTest, KeepsMergesAndRelabels) {
+  auto store = OpenStore();
+  Anchorer anchorer(AnchorerOptions{});
+  for (int i = 0; i < 10; ++i)
+    store->Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
+  for (int i = 0; i < 5; ++i)
+    store->Append(anchorer.Update(At(1.5 + 0.1 * i, {MakePercept("nematode", 0.6f, Eigen::Vector3f(0.2f, 0, 1))})));
+  Result<anchors::AnchorDelta> merged = anchorer.Merge(AnchorId("nematode-1"), AnchorId("wooden-spoon-1"), T(2.0));
+  ASSERT_TRUE(merged.ok()) << merged.status();
+  store->Append(std::move(merged).value());
+  Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(2.0));
+  ASSERT_TRUE(relabelled.ok()) << relabelled.status();
+  store->Append(std::move(relabelled).value());
+  ASSERT_TRUE(store->Flush().ok());
+
+  EventQuery nematode;
+  nematode.anchor_id = AnchorId("nematode-1");
+  const Result<std::vector<EventRecord>> events = store->Events(nematode);
+  ASSERT_TRUE(events.ok()) << events.status();
+  ASSERT_FALSE(events->empty());
+  EXPECT_EQ(events->back().event.kind, anchors::EventKind::kMerge);
+  EXPECT_EQ(events->back().event.details.at("into"), "wooden-spoon-1");
+  EXPECT_EQ(store->FindAnchor(AnchorId("nematode-1"))->state, "deleted");
+
+  const Result<AnchorRecord> spoon = store->FindAnchor(AnchorId("wooden-spoon-1"));
+  ASSERT_TRUE(spoon.ok()) << spoon.status();
+  EXPECT_EQ(spoon->anchor.category, "ladle");
+  EXPECT_EQ(spoon->anchor.observations, 15u);
+  const Result<std::vector<PositionRecord>> path = store->History(AnchorId("wooden-spoon-1"), T(0), T(3), 100);
+  ASSERT_TRUE(path.ok());
+  EXPECT_EQ(path->size(), 15u);
+  EXPECT_NEAR(path->back().position.x(), 0.2f, 1e-6);
+  EventQuery spoon_events;
+  spoon_events.anchor_id = AnchorId("wooden-spoon-1");
+  EXPECT_EQ(store->Events(spoon_events)->back().event.kind, anchors::EventKind::kRelabel);
+}
+
 // The anchor space as it was: the orange existed at 1 s and was gone at 3.5 s;
 // the mug was at x = 0.1 at 1 s, and lost at 4.8 s.
 TEST_F(StoreTest, AnswersTheAnchorSpaceAtAPastTime) {

@@ -144,6 +144,13 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
       ++it;
   }
 
+  // Forget the anchors that are gone (symbols are never reused), so that a
+  // long-running daemon keeps only what it can still decide.
+  auto gone = [&](const AnchorId& id) { return anchors.Find(id) == nullptr; };
+  std::erase_if(known_, gone);
+  std::erase_if(decided_, gone);
+  std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first); });
+
   // 2-4. The live pairs whose action is announced.
   std::vector<FeedbackDecision> out;
   for (const learning::PairRecognition& p : live) {

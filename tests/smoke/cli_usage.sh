@@ -28,7 +28,7 @@ echo '{"source": "pcd:x", "rate": "warp"}' >"$cfg"
 expect_usage "rate 'warp'" serve --config "$cfg"
 
 help=$("$ANCHORD" --help) || fail "--help exited non-zero"
-for flag in --source --rate --loop --fps --intrinsics --depth-scale --port --bind --http-threads --data-dir --db --log-level --conceptnet-url --conceptnet-offline --config; do
+for flag in --source --rate --loop --fps --intrinsics --depth-scale --port --bind --http-threads --data-dir --db --log-level --conceptnet-url --conceptnet-offline --no-feedback --config; do
   grep -qF -- "$flag" <<<"$help" || fail "--help does not document $flag"
 done
 echo "ok: --help documents every serve flag"

@@ -39,6 +39,7 @@ struct ServeConfig {
   std::string actions = "builtin";  // builtin, none, or a model file
   bool conceptnet_offline = false;
   std::string conceptnet_url;
+  bool feedback = true;
 };
 
 // "104,117,123": the per-channel mean the network subtracts, in its channel order.
@@ -107,6 +108,7 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))
     return InvalidArgumentError("--actions '" + c.actions + "' is not builtin, none or a model file (anchord train)");
   c.conceptnet_offline = vm.count("conceptnet-offline") > 0;
+  c.feedback = vm.count("no-feedback") == 0;
   c.conceptnet_url = vm["conceptnet-url"].as<std::string>();
   if (c.conceptnet_url.rfind("http://", 0) != 0 && c.conceptnet_url.rfind("https://", 0) != 0)
     return InvalidArgumentError("--conceptnet-url '" + c.conceptnet_url + "' is not an http:// or https:// URL");
@@ -157,6 +159,7 @@ po::options_description ServeFlags() {
        "fresh answer; answers come from upstream, the cache or the offline base (X-Anchord-Source says which)")
       ("conceptnet-offline", "never ask the ConceptNet web API: answer from the cache and the offline base "
        "(anchord conceptnet import) only")
+      ("no-feedback", "recognised actions do not repair anchors (no merges, no relabels; paper 4.4)")
       ("config", po::value<std::string>(), "a JSON file with any of these flags as keys");
   return d;
 }
@@ -205,6 +208,7 @@ int RunServe(const po::variables_map& vm) {
   engine_options.conceptnet_db = config.db;  // the offline ConceptNet base and the cache share the history's file
   engine_options.conceptnet_url = config.conceptnet_url;
   engine_options.conceptnet_offline = config.conceptnet_offline;
+  engine_options.feedback = config.feedback;
   engine_options.perceiver.track = config.track;
   if (config.classifier == "builtin") {
     const std::filesystem::path model = BuiltinClassifierPath(config.data_dir);

@@ -103,8 +103,7 @@ Result<std::optional<ActionEpisode>> RecordEpisode(const ActionDatasetOptions& o
     const EvaluationFrame ev = MakeEvaluationFrame(frame, delta, scoring);
     for (const AnchorObservation& h : ev.anchors) {
       if (!have_table) continue;
-      const Eigen::Vector3f d = h.position - table.origin;
-      last[h.anchor_id.value()] = Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
+      last[h.anchor_id.value()] = InTableFrame(table, h.position);
     }
     for (const TruthObservation& o : ev.truth) {
       if (std::find(interest.begin(), interest.end(), o.object_id) == interest.end()) continue;

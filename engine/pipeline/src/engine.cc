@@ -224,10 +224,7 @@ std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percep
     feedback_ = std::make_unique<affordance::AnchorFeedback>(recognizer_->model_ptr(), std::move(knowledge), options);
   }
   const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
-  const auto to_table = [&table](const Eigen::Vector3f& p) {
-    const Eigen::Vector3f d = p - table.origin;
-    return Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
-  };
+  const auto to_table = [&table](const Eigen::Vector3f& p) { return InTableFrame(table, p); };
   const std::vector<affordance::FeedbackDecision> decisions =
       feedback_->Update(*anchorer_.snapshot(), recognizer_->live(), percepts.stamp, to_table);
   for (const affordance::FeedbackDecision& d : decisions)

@@ -538,10 +538,7 @@ Result<AnchoringEvaluation> EvaluateAnchoring(const AnchoringEvaluationOptions& 
         const perception::TableFrame tf = table.value_or(perception::TableFrame::FromPlane(kNoTable));
         const std::shared_ptr<const anchors::AnchorSet> set = anchorer.snapshot();
         recognizer->Update(ToSeconds(input.stamp), RecognitionInput(*set, input.stamp, tf));
-        const auto to_table = [&tf](const Eigen::Vector3f& p) {
-          const Eigen::Vector3f d = p - tf.origin;
-          return Eigen::Vector3f(d.dot(tf.x_axis), d.dot(tf.y_axis), d.dot(tf.normal));
-        };
+        const auto to_table = [&tf](const Eigen::Vector3f& p) { return InTableFrame(tf, p); };
         const std::vector<affordance::FeedbackDecision> decisions =
             feedback->Update(*set, recognizer->live(), input.stamp, to_table);
         for (const anchors::AnchorDelta& applied : ApplyFeedback(anchorer, decisions, input.stamp))

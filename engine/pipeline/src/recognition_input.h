@@ -12,14 +12,18 @@
 
 namespace anchoring::pipeline {
 
+/// A camera-frame point in the table frame (z up).
+inline Eigen::Vector3f InTableFrame(const perception::TableFrame& table, const Eigen::Vector3f& p) {
+  const Eigen::Vector3f d = p - table.origin;
+  return Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal));
+}
+
 inline std::vector<learning::ObjectPosition> RecognitionInput(const anchors::AnchorSet& set, Time stamp,
                                                               const perception::TableFrame& table) {
   std::vector<learning::ObjectPosition> objects;
   for (const anchors::Anchor& a : set.anchors) {
     if (a.state != anchors::AnchorState::kActive || a.last_seen != stamp) continue;
-    const Eigen::Vector3f d = a.last_position() - table.origin;
-    objects.push_back({a.anchor_id.value(), a.category,
-                       Eigen::Vector3f(d.dot(table.x_axis), d.dot(table.y_axis), d.dot(table.normal))});
+    objects.push_back({a.anchor_id.value(), a.category, InTableFrame(table, a.last_position())});
   }
   return objects;
 }

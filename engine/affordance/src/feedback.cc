@@ -36,6 +36,30 @@ const anchors::Anchor* Find(const anchors::AnchorSet& set, const std::string& id
 
 }  // namespace
 
+CommonSense CommonSenseOf(const KnowledgeBase& base) {
+  CommonSense k;
+  k.affords = [&base](const std::string& category, const std::string& action) {
+    const Result<Affordance> a = base.Affords(category, action);
+    return a.ok() ? a->score : 0.0;
+  };
+  k.related = [&base](const std::string& a, const std::string& b) { return base.Relatedness(a, b).value_or(0.0); };
+  return k;
+}
+
+CommonSense CommonSenseOf(const ConceptNet& service) {
+  constexpr std::chrono::milliseconds kNoWait(0);
+  CommonSense k;
+  k.affords = [&service](const std::string& category, const std::string& action) {
+    const auto a = service.Affords(category, action, kNoWait);
+    return a.ok() ? a->value.score : 0.0;
+  };
+  k.related = [&service](const std::string& a, const std::string& b) {
+    const auto r = service.Relatedness(a, b, kNoWait);
+    return r.ok() ? std::max(0.0, r->value.value) : 0.0;
+  };
+  return k;
+}
+
 const char* FeedbackDecisionName(FeedbackDecision::Kind kind) {
   return kind == FeedbackDecision::Kind::kMerge ? "merge" : "relabel";
 }

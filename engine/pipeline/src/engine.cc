@@ -205,20 +205,8 @@ std::optional<double> Engine::CategoryAffords(const std::string& anchor_id, cons
 std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percepts) {
   if (!recognizer_ || !options_.feedback) return {};
   if (!feedback_) {
-    affordance::CommonSense knowledge;
-    if (conceptnet_) {
-      // The pipeline thread never waits for upstream (wait 0): the cache or
-      // the offline base answers; AnchorFeedback keeps each answer.
-      const affordance::ConceptNet* cn = conceptnet_.get();
-      knowledge.affords = [cn](const std::string& category, const std::string& action) {
-        const auto a = cn->Affords(category, action, std::chrono::milliseconds(0));
-        return a.ok() ? a->value.score : 0.0;
-      };
-      knowledge.related = [cn](const std::string& a, const std::string& b) {
-        const auto r = cn->Relatedness(a, b, std::chrono::milliseconds(0));
-        return r.ok() ? std::max(0.0, r->value.value) : 0.0;  // upstream's is in [-1, 1]
-      };
-    }
+    // The pipeline thread never waits for upstream; AnchorFeedback keeps each answer.
+    affordance::CommonSense knowledge = conceptnet_ ? affordance::CommonSenseOf(*conceptnet_) : affordance::CommonSense{};
     affordance::FeedbackOptions options = options_.feedback_options;
     options.recognizer = options_.recognizer;
     feedback_ = std::make_unique<affordance::AnchorFeedback>(recognizer_->model_ptr(), std::move(knowledge), options);

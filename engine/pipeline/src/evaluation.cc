@@ -559,6 +559,8 @@ Result<AnchoringEvaluation> EvaluateAnchoring(const AnchoringEvaluationOptions& 
     evaluation.scores = ScoreIdentities(frames, {options.match_distance_m});
     evaluation.seconds = std::chrono::duration<double>(SteadyClock::now() - scenario_start).count();
     result.totals.Add(evaluation.scores);
+    result.merges += evaluation.merges;
+    result.relabels += evaluation.relabels;
     result.scenarios.push_back(std::move(evaluation));
     if (options.on_scenario_done) options.on_scenario_done(i, options.scenarios, result.scenarios.back());
   }

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "anchoring/affordance/feedback.h"
 #include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/pipeline/classifier_training.h"
@@ -250,16 +251,7 @@ int RunEvaluate(const po::variables_map& vm) {
       conceptnet = std::move(kb).value();
       conceptnet_edges = conceptnet->EdgeCount().value_or(0);
     }
-    if (conceptnet_edges > 0) {
-      const affordance::KnowledgeBase* kb = conceptnet.get();
-      options.knowledge.affords = [kb](const std::string& category, const std::string& action) {
-        const Result<affordance::Affordance> a = kb->Affords(category, action);
-        return a.ok() ? a->score : 0.0;
-      };
-      options.knowledge.related = [kb](const std::string& a, const std::string& b) {
-        return kb->Relatedness(a, b).value_or(0.0);
-      };
-    }
+    if (conceptnet_edges > 0) options.knowledge = affordance::CommonSenseOf(*conceptnet);
     std::cerr << "feedback on: " << options.feedback_model->classes.size() << "-action model, ConceptNet base with "
               << conceptnet_edges << " edges" << (conceptnet_edges ? "" : " (none: the action model alone decides)")
               << std::endl;
@@ -294,13 +286,8 @@ int RunEvaluate(const po::variables_map& vm) {
              {"conceptnet_edges", conceptnet_edges},
              {"max_frames", options.max_frames}};
     out.update(ScoresJson(evaluation->totals));
-    int merges = 0, relabels = 0;
-    for (const pipeline::ScenarioEvaluation& e : evaluation->scenarios) {
-      merges += e.merges;
-      relabels += e.relabels;
-    }
-    out["merges"] = merges;
-    out["relabels"] = relabels;
+    out["merges"] = evaluation->merges;
+    out["relabels"] = evaluation->relabels;
     out["id_switches_per_scenario"] =
         Round(static_cast<double>(evaluation->totals.id_switches) / evaluation->scenarios.size(), 1e4);
     out["seconds"] = Round(evaluation->seconds, 100);
@@ -310,14 +297,8 @@ int RunEvaluate(const po::variables_map& vm) {
     std::cout << out.dump() << "\n";
   } else {
     std::cout << Table(*evaluation, options.match_distance_m);
-    if (feedback == "on") {
-      int merges = 0, relabels = 0;
-      for (const pipeline::ScenarioEvaluation& e : evaluation->scenarios) {
-        merges += e.merges;
-        relabels += e.relabels;
-      }
-      std::cout << "\nFeedback on: " << merges << " merges, " << relabels << " relabels.\n";
-    }
+    if (feedback == "on")
+      std::cout << "\nFeedback on: " << evaluation->merges << " merges, " << evaluation->relabels << " relabels.\n";
   }
   return kExitOk;
 }

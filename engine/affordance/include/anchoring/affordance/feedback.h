@@ -59,6 +59,8 @@
 #include <string>
 #include <vector>
 
+#include "anchoring/affordance/conceptnet.h"
+#include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/anchors/anchor.h"
 #include "anchoring/learning/model.h"
 #include "anchoring/learning/recognizer.h"
@@ -101,6 +103,14 @@ struct CommonSense {
   std::function<double(const std::string& category, const std::string& action)> affords;
   std::function<double(const std::string& a, const std::string& b)> related;
 };
+
+/// Commonsense from the offline base (KnowledgeBase::Affords score and the
+/// graph relatedness); an error counts as 0. `base` must outlive the result.
+CommonSense CommonSenseOf(const KnowledgeBase& base);
+/// From the daemon's service, never waiting for upstream (the cache or the
+/// offline base answers); upstream's relatedness, in [-1, 1], is floored at
+/// 0. `service` must outlive the result.
+CommonSense CommonSenseOf(const ConceptNet& service);
 
 class AnchorFeedback {
  public:

@@ -213,6 +213,7 @@ struct ScenarioEvaluation {
 struct AnchoringEvaluation {
   std::vector<ScenarioEvaluation> scenarios;
   IdentityScores totals;  // summed counts; pooled rates
+  int merges = 0, relabels = 0;  // feedback's, summed over the scenarios
   double seconds = 0.0;
 };
 

@@ -3,7 +3,7 @@
 
 namespace anchoring::server {
 
-void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options) {
+void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options) {
   router.Add("GET", "/api/v1/health",
              [&engine, version = options.version](const ApiRequest& r) { return GetHealth(r, engine, version); });
   router.Add("GET", "/api/v1/anchors", [&engine](const ApiRequest& r) { return ListAnchors(r, engine); });

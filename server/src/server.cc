@@ -15,17 +15,17 @@ namespace net = boost::asio;
 
 struct Server::State {
   ServerOptions options;
-  const pipeline::Engine& engine;
+  pipeline::Engine& engine;  // queries are const; commands (writes) are not
   net::io_context ioc;
   std::shared_ptr<SharedState> shared;
   std::shared_ptr<Listener> listener;
   std::vector<std::thread> threads;
   std::mutex mutex;  // guards Start/Stop
 
-  State(ServerOptions o, const pipeline::Engine& e) : options(std::move(o)), engine(e), ioc(options.threads) {}
+  State(ServerOptions o, pipeline::Engine& e) : options(std::move(o)), engine(e), ioc(options.threads) {}
 };
 
-Server::Server(ServerOptions options, const pipeline::Engine& engine)
+Server::Server(ServerOptions options, pipeline::Engine& engine)
     : state_(std::make_unique<State>(std::move(options), engine)) {
   ANCHORING_THROW_UNLESS(state_->options.threads >= 1, state_->options.threads);
 }

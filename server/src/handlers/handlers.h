@@ -40,7 +40,7 @@ Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::E
 Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine);
 
 /// Registers every route of the API on `router`.
-void AddRoutes(Router& router, const pipeline::Engine& engine, const ServerOptions& options);
+void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
 
 }  // namespace anchoring::server
 

@@ -30,7 +30,8 @@ struct ServerOptions {
 
 class Server {
  public:
-  Server(ServerOptions options, const pipeline::Engine& engine);
+  /// `engine` outlives the server; reads use its const queries, writes its commands.
+  Server(ServerOptions options, pipeline::Engine& engine);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

@@ -3,6 +3,7 @@
 anchoring_add_library(server
   SRCS    src/server.cc src/listener.cc src/http_session.cc src/router.cc src/errors.cc src/json_codec.cc
           src/routes.cc src/handlers/health.cc src/handlers/anchors.cc src/handlers/actions.cc src/handlers/affordances.cc
+          src/handlers/query.cc src/handlers/episodes.cc
   PUBLIC  anchoring::pipeline
   PRIVATE Boost::headers nlohmann_json::nlohmann_json)
 

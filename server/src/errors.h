@@ -11,7 +11,10 @@
 namespace anchoring::server {
 
 /// google.rpc.Code's HTTP mapping, with 413 for a body over the limit
-/// (kResourceExhausted with detail "limit").
+/// (kResourceExhausted with detail "limit"), and 422 for a well-formed
+/// request whose words the daemon does not understand (kInvalidArgument
+/// with detail "words": an English sentence or question it cannot parse,
+/// an unknown action name, a category no anchor has).
 int HttpStatusFor(const Status& status);
 
 /// The error body for a failed Status.

@@ -1,6 +1,7 @@
 #include "json_codec.h"
 
 #include <cmath>
+#include <set>
 
 namespace anchoring::server {
 
@@ -177,6 +178,174 @@ nlohmann::json ActionsJson(const pipeline::ActionsSnapshot& s) {
   for (auto it = s.finished.rbegin(); it != s.finished.rend(); ++it) finished.push_back(RecognizedActionJson(*it));
   return {{"model", std::move(model)}, {"table_frame", s.table_frame}, {"live", std::move(live)},
           {"finished", std::move(finished)}};
+}
+
+Result<nlohmann::json> ParseJsonObject(const std::string& body, std::initializer_list<const char*> allowed) {
+  // A member given twice is rejected: nlohmann keeps the last silently.
+  std::vector<std::set<std::string>> keys;  // one set per open object
+  std::string repeated;
+  const nlohmann::json::parser_callback_t callback = [&](int, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    if (event == Event::object_start) keys.emplace_back();
+    if (event == Event::object_end && !keys.empty()) keys.pop_back();
+    if (event == Event::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second && repeated.empty())
+      repeated = parsed.get<std::string>();
+    return true;
+  };
+  nlohmann::json object;
+  try {
+    object = nlohmann::json::parse(body, callback);
+  } catch (const nlohmann::json::parse_error& e) {
+    return InvalidArgumentError("the body is not valid JSON (at byte " + std::to_string(e.byte) + ")")
+        .WithDetail("field", "body")
+        .WithDetail("offset", std::to_string(e.byte));
+  }
+  if (!object.is_object())
+    return InvalidArgumentError("the body must be a JSON object, not " + std::string(object.type_name()))
+        .WithDetail("field", "body");
+  if (!repeated.empty())
+    return InvalidArgumentError("member '" + repeated + "' is given twice").WithDetail("field", repeated);
+  for (const auto& [key, value] : object.items()) {
+    bool known = false;
+    for (const char* name : allowed) known |= key == name;
+    if (!known) {
+      std::string names;
+      for (const char* name : allowed) names += (names.empty() ? "" : ", ") + std::string(name);
+      return InvalidArgumentError("unknown member '" + key + "' (known: " + names + ")").WithDetail("field", key);
+    }
+  }
+  return object;
+}
+
+Result<std::string> StringMember(const nlohmann::json& object, const char* name) {
+  const auto it = object.find(name);
+  if (it == object.end())
+    return InvalidArgumentError("member '" + std::string(name) + "' is required").WithDetail("field", name);
+  if (!it->is_string())
+    return InvalidArgumentError("member '" + std::string(name) + "' must be a string, not " + it->type_name())
+        .WithDetail("field", name);
+  return it->get<std::string>();
+}
+
+Result<std::optional<Time>> TimeMember(const nlohmann::json& object, const char* name) {
+  const auto it = object.find(name);
+  if (it == object.end() || it->is_null()) return std::optional<Time>();
+  Result<Time> t = InvalidArgumentError("");
+  if (it->is_number()) {
+    t = ParseTime(it->dump());  // the same bounds as ?at=
+  } else if (it->is_string()) {
+    t = ParseTime(it->get<std::string>());
+  } else {
+    return InvalidArgumentError("member '" + std::string(name) + "' must be a time (seconds or ISO 8601), not " +
+                                it->type_name())
+        .WithDetail("field", name);
+  }
+  if (!t.ok()) return InvalidArgumentError(std::string(name) + ": " + t.status().message()).WithDetail("field", name);
+  return std::optional<Time>(*t);
+}
+
+Result<pipeline::ActionQuery> ActionQueryFrom(const ApiRequest& request) {
+  pipeline::ActionQuery q;
+  const std::optional<std::string> action = OptionalQuery(request, "action");
+  if (!action || action->empty())
+    return InvalidArgumentError("query parameter 'action' is required (pour, put, stir, grate or slice)")
+        .WithDetail("field", "action");
+  q.action = *action;
+  q.role = OptionalQuery(request, "role");
+  ANCHORING_ASSIGN_OR_RETURN(q.at, TimeQuery(request, "at"));
+  return q;
+}
+
+namespace {
+
+nlohmann::json OrNull(const std::string& s) { return s.empty() ? nlohmann::json() : nlohmann::json(s); }
+
+nlohmann::json QueryAnchorJson(const pipeline::QueryAnchor& a) {
+  nlohmann::json affordance;
+  if (a.affordance) {
+    const affordance::Affordance& v = a.affordance->value;
+    nlohmann::json edges = nlohmann::json::array();
+    for (const affordance::Edge& e : v.edges) edges.push_back(ConceptNetEdgeJson(e));
+    affordance = {{"concept", v.concept_uri}, {"affords", v.affords}, {"score", Round(v.score, 1e4)},
+                  {"source", affordance::SourceName(a.affordance->source)}, {"edges", std::move(edges)},
+                  {"via", v.via}};
+  }
+  nlohmann::json relatedness;
+  if (a.relatedness)
+    relatedness = {{"value", Round(a.relatedness->value.value, 1e4)}, {"measure", a.relatedness->value.measure},
+                   {"source", affordance::SourceName(a.relatedness->source)}};
+  return {{"anchor_id", a.anchor_id.value()},
+          {"category", a.category},
+          {"role", a.role},
+          {"score", Round(a.score, 1e4)},
+          {"with", a.with.value()},
+          {"action_id", a.action_id},
+          {"phase", a.phase},
+          {"evidence",
+           {{"recognition_role", a.recognition_role},
+            {"probability", Round(a.probability, 1e4)},
+            {"affordance", std::move(affordance)},
+            {"relatedness", std::move(relatedness)}}}};
+}
+
+}  // namespace
+
+nlohmann::json QueryAnswerJson(const pipeline::QueryAnswer& answer) {
+  nlohmann::json anchors = nlohmann::json::array();
+  for (const pipeline::QueryAnchor& a : answer.anchors) anchors.push_back(QueryAnchorJson(a));
+  return {{"action", answer.action},
+          {"role", answer.role ? nlohmann::json(*answer.role) : nlohmann::json()},
+          {"at", answer.at ? nlohmann::json(ToSeconds(*answer.at)) : nlohmann::json()},
+          {"anchors", std::move(anchors)},
+          {"reason", OrNull(answer.reason)}};
+}
+
+nlohmann::json AskAnswerJson(const std::string& question, const pipeline::AskAnswer& answer) {
+  nlohmann::json body = {{"question", question}, {"kind", language::QuestionKindName(answer.question.kind)}};
+  if (answer.query) {
+    body["action"] = answer.query->action;
+    body["role"] = answer.query->role ? nlohmann::json(*answer.query->role) : nlohmann::json();
+    body["anchors"] = QueryAnswerJson(*answer.query)["anchors"];
+  } else if (answer.question.kind == language::QuestionKind::kWhere) {
+    body["object"] = answer.question.object->text;
+    body["categories"] = answer.question.object->categories;
+    nlohmann::json anchors = nlohmann::json::array();
+    for (const history::AnchorRecord& r : answer.where) anchors.push_back(AnchorJson(r));
+    body["anchors"] = std::move(anchors);
+  } else {
+    body["agent"] = OrNull(answer.question.agent);
+    nlohmann::json actions = nlohmann::json::array();
+    for (const pipeline::RecognizedAction& r : answer.doing) actions.push_back(RecognizedActionJson(r));
+    body["actions"] = std::move(actions);
+  }
+  body["reason"] = OrNull(answer.reason);
+  return body;
+}
+
+nlohmann::json EpisodeJson(const history::EpisodeRecord& e) {
+  nlohmann::json anchors = nlohmann::json::array();
+  for (const history::EpisodeAnchor& a : e.anchors)
+    anchors.push_back({{"anchor_id", a.anchor_id.value()},
+                       {"role", a.role},
+                       {"category", a.category},
+                       {"phrase", a.phrase},
+                       {"trajectory_slot", OrNull(a.trajectory_slot)}});
+  return {{"episode_id", e.episode_id}, {"action", e.action},         {"from", ToSeconds(e.from)},
+          {"to", ToSeconds(e.to)},      {"source", e.source},         {"text", OrNull(e.text)},
+          {"created", ToSeconds(e.created)}, {"anchors", std::move(anchors)}};
+}
+
+Result<std::int64_t> ParseEpisodeId(const std::string& text) {
+  bool digits = !text.empty() && text.size() <= 18 && text[0] != '0';
+  for (char c : text) digits &= c >= '0' && c <= '9';
+  if (!digits) {
+    std::string shown = text.substr(0, 32);
+    for (char& c : shown)
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    return InvalidArgumentError("'" + shown + "' is not an episode id (a positive whole number)")
+        .WithDetail("field", "episode_id");
+  }
+  return static_cast<std::int64_t>(std::stoll(text));
 }
 
 }  // namespace anchoring::server

@@ -133,6 +133,7 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
       Result<Reply> result = route.handler(request);
       if (!result.ok()) return ErrorResponse(result.status(), request.request_id);
       ApiResponse response;
+      response.status = result->status;
       response.body = result->body.dump();
       response.headers = std::move(result->headers);
       return response;

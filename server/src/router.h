@@ -43,6 +43,7 @@ using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
 struct Reply {
   nlohmann::json body;
   std::vector<std::pair<std::string, std::string>> headers;
+  int status = 200;  // 201 for a POST that created something
 };
 using ReplyHandler = std::function<Result<Reply>(const ApiRequest&)>;
 

@@ -20,6 +20,11 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
   router.AddWithHeaders("GET", "/api/v1/conceptnet/uri", [&engine](const ApiRequest& r) { return ConceptNetUri(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/c/{language}/{term}",
                         [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
+  router.Add("GET", "/api/v1/query", [&engine](const ApiRequest& r) { return GetQuery(r, engine); });
+  router.Add("POST", "/api/v1/ask", [&engine](const ApiRequest& r) { return PostAsk(r, engine); });
+  router.AddWithHeaders("POST", "/api/v1/sentences", [&engine](const ApiRequest& r) { return PostSentence(r, engine); });
+  router.Add("GET", "/api/v1/episodes", [&engine](const ApiRequest& r) { return ListEpisodes(r, engine); });
+  router.Add("GET", "/api/v1/episodes/{episode_id}", [&engine](const ApiRequest& r) { return GetEpisode(r, engine); });
 }
 
 }  // namespace anchoring::server

@@ -52,6 +52,20 @@ class ServedEngine {
     return OkStatus();
   }
 
+  /// Any method with a raw body (a POST's JSON, or bytes that are not),
+  /// expecting `want_status`; an empty response when the request failed.
+  client::Response Send(const std::string& method, const std::string& target, const std::string& body,
+                        int want_status) {
+    Result<client::Response> r = client_->Request(method, target, body, {{"Content-Type", "application/json"}});
+    EXPECT_TRUE(r.ok()) << r.status();
+    if (!r.ok()) return {};
+    EXPECT_EQ(r->status, want_status) << method << " " << target << " " << body << ": " << r->body;
+    return *r;
+  }
+
+  /// The served engine, for what the API does not show (EpisodeTrajectories).
+  pipeline::Engine& engine() { return *engine_; }
+
   /// GET, expecting `want_status`; an empty response when the request failed.
   client::Response Get(const std::string& target, int want_status = 200) {
     Result<client::Response> r = client_->Get(target);

@@ -82,6 +82,8 @@ struct Store::Impl {
   Database writer_db;
   Database reader_db;
   mutable std::mutex reader_mutex;
+  Database episode_db;       // AppendEpisode's own connection, so the writer thread's stays its own
+  std::mutex episode_mutex;  // guards episode_db
   int schema_version = 0;
 
   // Writer thread state.
@@ -330,6 +332,8 @@ Result<std::unique_ptr<Store>> Store::Open(const std::string& path, StoreOptions
   }
   ANCHORING_RETURN_IF_ERROR(impl->PrepareWriter());
   ANCHORING_RETURN_IF_ERROR(impl->reader_db.Open(path, /*read_only=*/true));
+  ANCHORING_RETURN_IF_ERROR(impl->episode_db.Open(path, /*read_only=*/false));
+  ANCHORING_RETURN_IF_ERROR(impl->episode_db.Exec("PRAGMA foreign_keys = ON", "cannot configure the database"));
   {
     // The writer caches anchor keys; fill them from the file.
     Statement keys;
@@ -536,6 +540,125 @@ Result<StoredState> Store::LoadState() const {
   while (s.Step(&status)) state.symbol_counters[s.Text(0)] = static_cast<std::uint64_t>(s.Int(1));
   ANCHORING_RETURN_IF_ERROR(status);
   return state;
+}
+
+namespace {
+
+// The anchors of one episode, in the order written.
+Status ReadEpisodeAnchors(const Database& db, EpisodeRecord& e) {
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT anchor_id, role, category, phrase, trajectory_slot FROM episode_anchors "
+                                          "WHERE episode_id = ?1 ORDER BY ordinal"));
+  s.Bind(1, e.episode_id);
+  Status status;
+  while (s.Step(&status)) e.anchors.push_back({AnchorId(s.Text(0)), s.Text(1), s.Text(2), s.Text(3), s.Text(4)});
+  return status;
+}
+
+const char* kEpisodeColumns =
+    "e.episode_id, e.action, e.t_from, e.t_to, e.source, COALESCE(s.text, ''), e.created "
+    "FROM episodes e LEFT JOIN sentences s ON s.sentence_id = e.sentence_id";
+
+EpisodeRecord ReadEpisode(const Statement& s) {
+  EpisodeRecord e;
+  e.episode_id = s.Int(0);
+  e.action = s.Text(1);
+  e.from = FromMicros(s.Int(2));
+  e.to = FromMicros(s.Int(3));
+  e.source = s.Text(4);
+  e.text = s.Text(5);
+  e.created = FromMicros(s.Int(6));
+  return e;
+}
+
+}  // namespace
+
+Result<EpisodeRecord> Store::AppendEpisode(EpisodeRecord e) {
+  std::lock_guard lock(impl_->episode_mutex);
+  Database& db = impl_->episode_db;
+  ANCHORING_RETURN_IF_ERROR(db.Exec("BEGIN IMMEDIATE", "cannot begin a transaction"));
+  auto write = [&]() -> Status {
+    std::optional<std::int64_t> sentence_id;
+    if (!e.text.empty()) {
+      Statement s;
+      ANCHORING_RETURN_IF_ERROR(
+          s.Prepare(db, "INSERT INTO sentences (text, received, t_from, t_to) VALUES (?1, ?2, ?3, ?4) RETURNING sentence_id"));
+      s.Bind(1, e.text);
+      s.Bind(2, Micros(e.created));
+      s.Bind(3, Micros(e.from));
+      s.Bind(4, Micros(e.to));
+      Status status;
+      if (s.Step(&status)) sentence_id = s.Int(0);
+      ANCHORING_RETURN_IF_ERROR(status);
+    }
+    Statement s;
+    ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "INSERT INTO episodes (action, t_from, t_to, source, sentence_id, created) "
+                                            "VALUES (?1, ?2, ?3, ?4, ?5, ?6) RETURNING episode_id"));
+    s.Bind(1, e.action);
+    s.Bind(2, Micros(e.from));
+    s.Bind(3, Micros(e.to));
+    s.Bind(4, e.source);
+    if (sentence_id) s.Bind(5, *sentence_id); else s.BindNull(5);
+    s.Bind(6, Micros(e.created));
+    Status status;
+    if (s.Step(&status)) e.episode_id = s.Int(0);
+    ANCHORING_RETURN_IF_ERROR(status);
+    Statement a;
+    ANCHORING_RETURN_IF_ERROR(a.Prepare(db, "INSERT INTO episode_anchors (episode_id, anchor_id, role, category, phrase, "
+                                            "trajectory_slot, ordinal) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"));
+    std::int64_t ordinal = 0;
+    for (const EpisodeAnchor& x : e.anchors) {
+      a.Bind(7, ordinal++);
+      a.Bind(1, e.episode_id);
+      a.Bind(2, x.anchor_id.value());
+      a.Bind(3, x.role);
+      a.Bind(4, x.category);
+      a.Bind(5, x.phrase);
+      a.Bind(6, x.trajectory_slot);
+      ANCHORING_RETURN_IF_ERROR(a.Run());
+    }
+    return OkStatus();
+  };
+  Status status = write();
+  status = status.ok() ? db.Exec("COMMIT", "cannot commit") : status;
+  if (!status.ok()) {
+    db.Exec("ROLLBACK", "rollback").ok();
+    return status;
+  }
+  return e;
+}
+
+Result<std::vector<EpisodeRecord>> Store::Episodes(const EpisodeQuery& q) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(impl_->reader_db, std::string("SELECT ") + kEpisodeColumns +
+                                                            (q.action ? " WHERE e.action = ?1" : "") +
+                                                            " ORDER BY e.episode_id DESC LIMIT ?2"));
+  if (q.action) s.Bind(1, *q.action);
+  s.Bind(2, static_cast<std::int64_t>(q.limit));
+  std::vector<EpisodeRecord> out;
+  Status status;
+  while (s.Step(&status)) out.push_back(ReadEpisode(s));
+  ANCHORING_RETURN_IF_ERROR(status);
+  for (EpisodeRecord& e : out) ANCHORING_RETURN_IF_ERROR(ReadEpisodeAnchors(impl_->reader_db, e));
+  return out;
+}
+
+Result<EpisodeRecord> Store::FindEpisode(std::int64_t episode_id) const {
+  std::lock_guard lock(impl_->reader_mutex);
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(
+      s.Prepare(impl_->reader_db, std::string("SELECT ") + kEpisodeColumns + " WHERE e.episode_id = ?1"));
+  s.Bind(1, episode_id);
+  Status status;
+  if (!s.Step(&status)) {
+    ANCHORING_RETURN_IF_ERROR(status);
+    return NotFoundError("episode " + std::to_string(episode_id) + " does not exist")
+        .WithDetail("episode_id", std::to_string(episode_id));
+  }
+  EpisodeRecord e = ReadEpisode(s);
+  ANCHORING_RETURN_IF_ERROR(ReadEpisodeAnchors(impl_->reader_db, e));
+  return e;
 }
 
 }  // namespace anchoring::history

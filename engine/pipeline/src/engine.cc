@@ -1,5 +1,7 @@
 #include "anchoring/pipeline/engine.h"
 
+#include "anchoring/pipeline/planner.h"
+
 #include <cstdio>
 #include <tuple>
 
@@ -224,7 +226,11 @@ std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percep
 }
 
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
-  if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
+  if (percepts.table_plane) {
+    table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
+    std::lock_guard lock(actions_mutex_);
+    published_table_ = table_;
+  }
   if (!recognizer_) {
     std::lock_guard lock(actions_mutex_);
     if (pending_model_) {
@@ -448,6 +454,81 @@ void Engine::LogStats(std::stop_token stop) {
                   SourceStateName(s.source_state), s.percepts, s.anchors, s.perception_ms, s.anchoring_ms);
     LOG_INFO << line;
   }
+}
+
+perception::TableFrame Engine::table_frame() const {
+  std::lock_guard lock(actions_mutex_);
+  return published_table_ ? *published_table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
+}
+
+Result<history::EpisodeRecord> Engine::LabelEpisode(const std::string& text, Time from, Time to) {
+  ANCHORING_ASSIGN_OR_RETURN(language::ParsedSentence sentence, language::ParseSentence(text, "text"));
+  if (!store_) return NoHistory();
+  if (from > to)
+    return InvalidArgumentError("from (" + FormatTime(from) + ") is after to (" + FormatTime(to) + ")")
+        .WithDetail("field", "from");
+  // The window may end within the last commit interval: wait for the writer
+  // (this thread only; the pipeline keeps appending). A past writer error is
+  // the history's, not this request's.
+  store_->Flush().ok();
+  // The anchors seen in the window: those existing at either end, and those
+  // acquired inside it; each with its samples in the window.
+  std::map<std::string, std::string> categories;  // anchor_id -> category
+  for (Time t : {from, to}) {
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<history::AnchorRecord> at, store_->AnchorsAt(t));
+    for (const history::AnchorRecord& r : at) categories[r.anchor.anchor_id.value()] = r.anchor.category;
+  }
+  history::EventQuery acquired;
+  acquired.from = from;
+  acquired.to = to;
+  acquired.kind = "acquire";
+  acquired.limit = 10'000;
+  ANCHORING_ASSIGN_OR_RETURN(std::vector<history::EventRecord> events, store_->Events(acquired));
+  for (const history::EventRecord& e : events) {
+    if (categories.count(e.event.anchor_id.value())) continue;
+    Result<history::AnchorRecord> r = store_->FindAnchor(e.event.anchor_id);
+    if (r.ok()) categories[e.event.anchor_id.value()] = r->anchor.category;
+  }
+  std::vector<SeenAnchor> seen;
+  for (const auto& [id, category] : categories) {
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<history::PositionRecord> samples,
+                               store_->History(AnchorId(id), from, to, 1'000'000));
+    if (samples.empty()) continue;
+    SeenAnchor s{AnchorId(id), category, samples.size(), 0.0};
+    for (std::size_t i = 1; i < samples.size(); ++i) s.path_m += (samples[i].position - samples[i - 1].position).norm();
+    seen.push_back(std::move(s));
+  }
+  ANCHORING_ASSIGN_OR_RETURN(std::vector<history::EpisodeAnchor> bound, BindObjects(sentence, seen));
+  history::EpisodeRecord episode;
+  episode.action = sentence.action;
+  episode.from = from;
+  episode.to = to;
+  episode.source = "sentence";
+  episode.text = text;
+  episode.created = clock_.Now();
+  episode.anchors = std::move(bound);
+  return store_->AppendEpisode(std::move(episode));
+}
+
+Result<std::vector<history::EpisodeRecord>> Engine::Episodes(const history::EpisodeQuery& query) const {
+  if (!store_) return NoHistory();
+  return store_->Episodes(query);
+}
+
+Result<history::EpisodeRecord> Engine::FindEpisode(std::int64_t episode_id) const {
+  if (!store_) return NoHistory();
+  return store_->FindEpisode(episode_id);
+}
+
+Result<learning::LabelledTrajectory> Engine::EpisodeTrajectories(std::int64_t episode_id) const {
+  ANCHORING_ASSIGN_OR_RETURN(history::EpisodeRecord episode, FindEpisode(episode_id));
+  std::vector<history::PositionRecord> samples[2];
+  for (const history::EpisodeAnchor& a : episode.anchors) {
+    const int slot = a.trajectory_slot == "mover" ? 0 : a.trajectory_slot == "partner" ? 1 : -1;
+    if (slot < 0) continue;
+    ANCHORING_ASSIGN_OR_RETURN(samples[slot], store_->History(a.anchor_id, episode.from, episode.to, 1'000'000));
+  }
+  return EpisodeTrajectory(episode, samples[0], samples[1], table_frame());
 }
 
 }  // namespace anchoring::pipeline

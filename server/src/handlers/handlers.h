@@ -39,6 +39,16 @@ Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::E
 /// GET /api/v1/conceptnet/uri?language=en&text=Wooden Spoon -> {"@id": "/c/en/wooden_spoon"}
 Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine);
 
+/// GET /api/v1/query?action=stir[&role=mover|partner|tool|patient][&at=TIME]
+Result<nlohmann::json> GetQuery(const ApiRequest& request, const pipeline::Engine& engine);
+/// POST /api/v1/ask {"question": "which anchor is being stirred?"}
+Result<nlohmann::json> PostAsk(const ApiRequest& request, const pipeline::Engine& engine);
+/// POST /api/v1/sentences {"text", "from", "to"}: 201 with the stored episode
+Result<Reply> PostSentence(const ApiRequest& request, pipeline::Engine& engine);
+/// GET /api/v1/episodes (?action=, ?limit=) and /api/v1/episodes/{episode_id}
+Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::Engine& engine);
+Result<nlohmann::json> GetEpisode(const ApiRequest& request, const pipeline::Engine& engine);
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
 

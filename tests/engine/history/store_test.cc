@@ -233,7 +233,7 @@ TEST_F(StoreTest, AVersion1DatabaseMigratesKeepingItsEventsAndTakesActionEvents)
   sqlite3_close(db);
   std::unique_ptr<Store> store = OpenStore();
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(store->schema_version(), 2);
+  EXPECT_EQ(store->schema_version(), 3) << "0002 and 0003 (episodes, issue 8)";
   anchors::AnchorDelta delta;
   delta.stamp = TimeFromSeconds(6);
   anchors::AnchorEvent action;
@@ -255,6 +255,86 @@ TEST_F(StoreTest, AVersion1DatabaseMigratesKeepingItsEventsAndTakesActionEvents)
 
 TEST_F(StoreTest, UnwritableLocationIsUnavailable) {
   EXPECT_EQ(Store::Open("/nonexistent/dir/anchord.db").status().code(), StatusCode::kUnavailable);
+}
+
+// Issue 8: labelled episodes are written, listed newest first (by action
+// too) and found by id, with their sentence and anchors in the order written;
+// they survive a reopen.
+TEST_F(StoreTest, EpisodesAreAppendedListedAndFound) {
+  {
+    std::unique_ptr<Store> store = OpenStore();
+    ASSERT_NE(store, nullptr);
+    EXPECT_EQ(store->schema_version(), 3);
+    EpisodeRecord slice;
+    slice.action = "slice";
+    slice.from = TimeFromSeconds(10);
+    slice.to = TimeFromSeconds(12.5);
+    slice.text = "I am slicing the lemon with the knife";
+    slice.created = TimeFromSeconds(20);
+    slice.anchors = {{AnchorId("lemon-1"), "patient", "lemon", "lemon", "partner"},
+                     {AnchorId("knife-1"), "tool", "knife", "knife", "mover"}};
+    Result<EpisodeRecord> first = store->AppendEpisode(slice);
+    ASSERT_TRUE(first.ok()) << first.status();
+    EXPECT_EQ(first->episode_id, 1);
+    EpisodeRecord stir = slice;
+    stir.action = "stir";
+    stir.text = "stir the bowl";
+    stir.anchors = {{AnchorId("bowl-1"), "patient", "bowl", "bowl", "mover"}};
+    Result<EpisodeRecord> second = store->AppendEpisode(stir);
+    ASSERT_TRUE(second.ok()) << second.status();
+    EXPECT_EQ(second->episode_id, 2);
+  }
+  std::unique_ptr<Store> store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  Result<std::vector<EpisodeRecord>> all = store->Episodes({});
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(all->size(), 2u);
+  EXPECT_EQ((*all)[0].episode_id, 2) << "newest first";
+  EXPECT_EQ((*all)[1].episode_id, 1);
+  Result<std::vector<EpisodeRecord>> slices = store->Episodes({std::string("slice"), 10});
+  ASSERT_TRUE(slices.ok());
+  ASSERT_EQ(slices->size(), 1u);
+  const EpisodeRecord& e = (*slices)[0];
+  EXPECT_EQ(e.action, "slice");
+  EXPECT_EQ(e.text, "I am slicing the lemon with the knife");
+  EXPECT_EQ(e.source, "sentence");
+  EXPECT_EQ(e.from, TimeFromSeconds(10));
+  EXPECT_EQ(e.to, TimeFromSeconds(12.5));
+  EXPECT_EQ(e.created, TimeFromSeconds(20));
+  ASSERT_EQ(e.anchors.size(), 2u);
+  EXPECT_EQ(e.anchors[0].anchor_id, AnchorId("lemon-1"));
+  EXPECT_EQ(e.anchors[0].role, "patient");
+  EXPECT_EQ(e.anchors[0].trajectory_slot, "partner");
+  EXPECT_EQ(e.anchors[1].anchor_id, AnchorId("knife-1"));
+  EXPECT_EQ(e.anchors[1].phrase, "knife");
+  EXPECT_EQ(store->Episodes({std::nullopt, 1})->size(), 1u);
+  Result<EpisodeRecord> found = store->FindEpisode(1);
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_EQ(found->anchors.size(), 2u);
+  Result<EpisodeRecord> missing = store->FindEpisode(99);
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(missing.status().message(), "episode 99 does not exist");
+}
+
+// Issue 8: an episode is written whole or not at all (a slot outside the
+// CHECK fails the transaction, and leaves no sentence behind).
+TEST_F(StoreTest, AFailedEpisodeLeavesNothing) {
+  std::unique_ptr<Store> store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  EpisodeRecord bad;
+  bad.action = "stir";
+  bad.text = "stir the bowl";
+  bad.anchors = {{AnchorId("bowl-1"), "patient", "bowl", "bowl", "sideways"}};
+  EXPECT_EQ(store->AppendEpisode(bad).status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_TRUE(store->Episodes({})->empty());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* count = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT count(*) FROM sentences", -1, &count, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(count), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(count, 0), 0);
+  sqlite3_finalize(count);
+  sqlite3_close(db);
 }
 
 }  // namespace

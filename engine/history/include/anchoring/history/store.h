@@ -69,6 +69,32 @@ struct StoredState {
   std::map<std::string, std::uint64_t> symbol_counters;
 };
 
+/// One anchor of a labelled episode (the `episode_anchors` table).
+struct EpisodeAnchor {
+  AnchorId anchor_id;
+  std::string role;             // the sentence's: "patient", "tool", "target", "source"
+  std::string category;         // the category it was bound by
+  std::string phrase;           // the noun phrase that named it: "wooden spoon"
+  std::string trajectory_slot;  // "mover" (learning::Trajectory a), "partner" (b) or ""
+};
+
+/// A labelled episode: an action over a time window with its anchors, for
+/// training (the `episodes` table and its sentence).
+struct EpisodeRecord {
+  std::int64_t episode_id = 0;  // set by AppendEpisode
+  std::string action;           // pour, put, stir, grate, slice
+  Time from{}, to{};
+  std::string source = "sentence";
+  std::string text;             // the sentence, when source is "sentence"
+  Time created{};
+  std::vector<EpisodeAnchor> anchors;
+};
+
+struct EpisodeQuery {
+  std::optional<std::string> action;
+  std::size_t limit = 100;
+};
+
 struct StoreStats {
   std::uint64_t deltas_written = 0;
   std::uint64_t samples_written = 0;
@@ -106,6 +132,17 @@ class Store {
   Result<std::vector<EventRecord>> Events(const EventQuery& query) const;
   /// The state a restarted daemon continues from.
   Result<StoredState> LoadState() const;
+
+  /// Writes one labelled episode (its sentence, the episode, its anchors)
+  /// in one transaction, on a connection of its own: it waits for the
+  /// writer thread's transaction at most the busy timeout (2 s), then
+  /// answers kUnavailable; it never delays Append(). Returns the episode
+  /// with episode_id set. Any thread; episodes are written one at a time.
+  Result<EpisodeRecord> AppendEpisode(EpisodeRecord episode);
+  /// The episodes, newest first, at most `limit`, of one action if given.
+  Result<std::vector<EpisodeRecord>> Episodes(const EpisodeQuery& query) const;
+  /// One episode; kNotFound (detail episode_id) when there is none with that id.
+  Result<EpisodeRecord> FindEpisode(std::int64_t episode_id) const;
 
   /// The applied schema version (the highest migration number).
   int schema_version() const;

@@ -30,6 +30,7 @@
 #include "anchoring/core/status.h"
 #include "anchoring/core/time.h"
 #include "anchoring/history/store.h"
+#include "anchoring/learning/experiment.h"
 #include "anchoring/learning/recognizer.h"
 #include "anchoring/perception/description.h"
 #include "anchoring/perception/perceiver.h"
@@ -194,6 +195,27 @@ class Engine {
   /// The service's counters; nullopt without a database.
   std::optional<affordance::ConceptNetHealth> ConceptNetHealth() const;
 
+  // Labelled episodes (issue 8; planner.h binds and converts). Thread-safe;
+  // they read and write the history on the caller's thread (the store's own
+  // connection), never on the pipeline thread, which they do not wait for.
+
+  /// Labels [from, to] with a sentence: parses it (language/parser.h),
+  /// binds its objects to the anchors seen in the window (BindObjects) and
+  /// stores the episode. kInvalidArgument with details field "text" and
+  /// words for words it does not know or a category no anchor in the window
+  /// has; kInvalidArgument naming "from" when from > to; kFailedPrecondition
+  /// without a history; the store's errors (kUnavailable when busy).
+  Result<history::EpisodeRecord> LabelEpisode(const std::string& text, Time from, Time to);
+  /// The stored episodes, newest first. kFailedPrecondition without a history.
+  Result<std::vector<history::EpisodeRecord>> Episodes(const history::EpisodeQuery& query) const;
+  /// kNotFound for an unknown id; kFailedPrecondition without a history.
+  Result<history::EpisodeRecord> FindEpisode(std::int64_t episode_id) const;
+  /// The episode as a learning trajectory pair (EpisodeTrajectory) in the
+  /// table frame of table_frame(); kNotFound, kFailedPrecondition as there.
+  Result<learning::LabelledTrajectory> EpisodeTrajectories(std::int64_t episode_id) const;
+  /// The table frame recognition uses: the last table seen, else the fallback plane's.
+  perception::TableFrame table_frame() const;
+
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
          std::unique_ptr<history::Store> store);
@@ -223,9 +245,10 @@ class Engine {
   std::deque<std::chrono::steady_clock::time_point> arrivals_;
   // Action recognition: the model arrives from model_thread_ (guarded by
   // actions_mutex_), the recogniser lives on the pipeline thread.
-  mutable std::mutex actions_mutex_;  // guards actions_ and pending_model_
+  mutable std::mutex actions_mutex_;  // guards actions_, pending_model_ and published_table_
   std::shared_ptr<const ActionsSnapshot> actions_;
   std::shared_ptr<const learning::LoadedModel> pending_model_;
+  std::optional<perception::TableFrame> published_table_;  // table_ for other threads
   std::unique_ptr<learning::ActionRecognizer> recognizer_;  // pipeline thread only
   std::unique_ptr<affordance::AnchorFeedback> feedback_;    // pipeline thread only; made with recognizer_
   /// After recognition: the feedback's merges and relabels, applied to the anchorer.

@@ -30,7 +30,8 @@ std::string CategoryOf(const Engine& engine, const AnchorId& id) {
   return r.ok() ? r->anchor.category : "";
 }
 
-// The pairs recognised as `action` at `at` (history and finished snapshot).
+// The pairs recognised as `action` at `at`: from the history's action
+// events, or without a history from the snapshot.
 Result<std::vector<Pair>> PairsAt(const Engine& engine, const std::string& action, Time at,
                                   const ActionsSnapshot& snapshot) {
   std::map<std::uint64_t, Pair> pairs;
@@ -74,12 +75,16 @@ Result<std::vector<Pair>> PairsAt(const Engine& engine, const std::string& actio
     for (const auto& [id, s] : spans)
       if (s.start && *s.start <= at && (!s.end || *s.end >= at) && s.pair.action == action) pairs[id] = s.pair;
   }
-  for (const RecognizedAction& r : snapshot.finished)
-    if (r.action == action && r.start <= at && r.end && *r.end >= at && !pairs.count(r.action_id))
-      pairs[r.action_id] = {r.action_id, r.a, r.b, r.action, r.probability, "finished"};
-  for (const RecognizedAction& r : snapshot.live)
-    if (r.action == action && r.start <= at && !pairs.count(r.action_id))
-      pairs[r.action_id] = {r.action_id, r.a, r.b, r.action, r.probability, "live"};
+  // Without a history, the engine's own memory: the finished actions (the
+  // last 100) and the live ones, by their first sample's time (the history
+  // knows a pair from the frame it was announced, up to a second later).
+  if (!events.ok()) {
+    for (const RecognizedAction& r : snapshot.finished)
+      if (r.action == action && r.start <= at && r.end && *r.end >= at)
+        pairs[r.action_id] = {r.action_id, r.a, r.b, r.action, r.probability, "finished"};
+    for (const RecognizedAction& r : snapshot.live)
+      if (r.action == action && r.start <= at) pairs[r.action_id] = {r.action_id, r.a, r.b, r.action, r.probability, "live"};
+  }
   std::vector<Pair> out;
   for (auto& [id, p] : pairs) out.push_back(std::move(p));
   return out;

@@ -66,10 +66,11 @@ struct QueryAnswer {
 /// "Which anchor is being stirred?": the anchors of the live pairs whose
 /// recognised action (arg-max of the mean) is `query.action`, or of the
 /// pairs that were recognised as it at `query.at` (the history's action
-/// events, and the engine's finished actions). kInvalidArgument (details
+/// events: from the frame a pair was announced to its end, with the action
+/// of its last event by then; without a history, the engine's finished and
+/// live actions, from their first sample). kInvalidArgument (details
 /// field "action" and words) for an action that is no class nor a synonym
-/// of one; kInvalidArgument naming "role" for another role. A past time
-/// without a history still answers from the finished actions.
+/// of one; kInvalidArgument naming "role" for another role.
 Result<QueryAnswer> QueryAction(const Engine& engine, const ActionQuery& query);
 
 /// POST /api/v1/ask: a parsed question's answer.

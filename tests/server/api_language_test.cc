@@ -82,11 +82,24 @@ std::string Participle(const std::string& action) {
 
 class LanguageApiTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { Start(true); }
+  // With `history`, a database and the ConceptNet base below; else neither.
+  void Start(bool history) {
     pipeline::EngineOptions options;
     options.playback = {*sensor::Rate::Parse("max"), false};
-    options.db_path = served_.db();
     options.action_model = SmallModel();
+    if (history) {
+      StartWithHistory(options);
+    } else {
+      ASSERT_TRUE(served_.Start(std::make_unique<StirringUntilTheEnd>(), options, clock_).ok());
+    }
+    const json actions = Get("/api/v1/actions");
+    ASSERT_EQ(actions["live"].size(), 1u) << actions.dump();
+    live_ = actions["live"][0];
+    action_ = live_["action"].get<std::string>();
+  }
+  void StartWithHistory(pipeline::EngineOptions& options) {
+    options.db_path = served_.db();
     // An offline ConceptNet base in which the whisk affords every action and the bowl none.
     const std::filesystem::path csv = std::filesystem::path(served_.db()).parent_path() / "whisk.csv";
     std::ofstream out(csv);
@@ -98,10 +111,6 @@ class LanguageApiTest : public ::testing::Test {
     ASSERT_TRUE(kb.ok() && (*kb)->Import(csv).ok());
     options.conceptnet_db = served_.db();
     ASSERT_TRUE(served_.Start(std::make_unique<StirringUntilTheEnd>(), options, clock_).ok());
-    const json actions = Get("/api/v1/actions");
-    ASSERT_EQ(actions["live"].size(), 1u) << actions.dump();
-    live_ = actions["live"][0];
-    action_ = live_["action"].get<std::string>();
   }
 
   static json Strip(json body) {
@@ -342,6 +351,38 @@ TEST_F(LanguageApiTest, BadSentencesAre4xxNamingTheFieldOrTheWords) {
   EXPECT_EQ(Post("/api/v1/sentences", R"({"text": "stir the bowl",)", 400)["error"]["details"]["field"], "body");
   // Nothing was stored.
   EXPECT_EQ(Get("/api/v1/episodes"), json({{"episodes", json::array()}}));
+}
+
+class LanguageWithoutHistoryTest : public LanguageApiTest {
+ protected:
+  void SetUp() override { Start(false); }
+};
+
+// Without ConceptNet the mover is the tool and the score the probability;
+// without a history a past time is answered from the engine's own actions,
+// and labelling is refused.
+TEST_F(LanguageWithoutHistoryTest, QueriesUseTheSnapshotAndSentencesNeedAHistory) {
+  const json body = Get("/api/v1/query?action=" + action_);
+  ASSERT_EQ(body["anchors"].size(), 2u) << body.dump();
+  const json& whisk = body["anchors"][1];
+  EXPECT_EQ(whisk["anchor_id"], "whisk-1");
+  EXPECT_EQ(whisk["role"], "tool") << "a tie: the mover";
+  EXPECT_EQ(whisk["score"], live_["probability"]);
+  EXPECT_EQ(whisk["evidence"]["affordance"], nullptr);
+  EXPECT_EQ(whisk["evidence"]["relatedness"], nullptr);
+  char at[32];
+  std::snprintf(at, sizeof at, "%.6f", live_["last"].get<double>());
+  const json past = Get("/api/v1/query?action=" + action_ + "&at=" + at);
+  ASSERT_EQ(past["anchors"].size(), 2u) << past.dump();
+  EXPECT_EQ(past["anchors"][0]["phase"], "live");
+
+  const json refused = Error(400, "FAILED_PRECONDITION", "anchord keeps no history in this run (start it with --db)",
+                             json::object());
+  EXPECT_EQ(Post("/api/v1/sentences",
+                 json{{"text", "stir the bowl with the whisk"}, {"from", kStart}, {"to", kStart + 5}}.dump(), 400),
+            refused);
+  EXPECT_EQ(Get("/api/v1/episodes", 400), refused);
+  EXPECT_EQ(Get("/api/v1/episodes/1", 400), refused);
 }
 
 }  // namespace

@@ -1,5 +1,10 @@
 // The language module: English about what happens on the table, as values.
 //
+// The paper labelled its recorded scenarios with a user's sentence ("I am
+// slicing the lemon with the knife") and kept the anchors whose category
+// labels matched the sentence's vocabulary (§4.1, done by hand there); this
+// module does the reading, pipeline/planner.h the matching.
+//
 // Two parsers, both pure functions (no I/O, no state; thread-safe):
 //   ParseSentence  "I am slicing the lemon with the knife" -> the action
 //                  class (slice) and the objects with their roles and

@@ -93,7 +93,9 @@ struct SeenAnchor {
   std::size_t samples = 0;  // position samples in the window
   double path_m = 0;        // how far it moved in the window
 };
-/// Binds a sentence's objects to anchors (pure): each object to an anchor
+/// Binds a sentence's objects to anchors (pure; the paper's §4.1 matching of
+/// the sentence's vocabulary to the anchors' category labels, by hand there):
+/// each object to an anchor
 /// of its first candidate category that has one, preferring the anchor that
 /// moved the most in the window (then the lowest id), never one anchor to
 /// two objects. Assigns trajectory slots: the mover is the first of tool,

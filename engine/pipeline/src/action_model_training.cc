@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "anchoring/learning/experiment.h"
+#include "anchoring/pipeline/training_jobs.h"
 
 namespace anchoring::pipeline {
 
@@ -35,29 +36,23 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
   std::error_code ec;
   std::filesystem::create_directories(path.parent_path(), ec);
   if (Status s = SaveActionDataset(episodes, data_path); !s.ok()) say("action model: " + s.message());
-  ANCHORING_ASSIGN_OR_RETURN(std::vector<learning::LabelledTrajectory> labelled, Labelled(episodes));
-  learning::ProtocolOptions protocol;
-  protocol.signals = options.signals;
-  protocol.split = learning::Split::kRandom;
-  ANCHORING_ASSIGN_OR_RETURN(learning::PreparedData data, learning::Prepare(labelled, protocol));
-  ANCHORING_ASSIGN_OR_RETURN(std::unique_ptr<learning::ActionModel> model, learning::MakeModel(options.kind));
-  learning::FitOptions fit;
-  fit.stop = dataset.stop;
-  const int classes = static_cast<int>(ActionClasses().size());
+  TrainingData data;
+  ANCHORING_ASSIGN_OR_RETURN(data.episodes, Labelled(episodes));
+  data.classes = ActionClasses();
+  data.builtin = static_cast<int>(data.episodes.size());
+  TrainRequest request;
+  request.kind = options.kind;
+  request.signals = options.signals;
   say("action model: fitting " + options.kind + " on " + std::to_string(episodes.size()) + " episodes");
-  ANCHORING_RETURN_IF_ERROR(model->Fit(data.train, data.validation, classes, fit));
-  const learning::Scores scores = learning::Score(*model, data.test, classes);
-  ANCHORING_RETURN_IF_ERROR(learning::SaveModel(*model, ActionClasses(), data.preprocessing, path));
+  ANCHORING_ASSIGN_OR_RETURN(FittedActionModel fitted, FitActionModel(data, request, {}, dataset.stop));
+  ANCHORING_RETURN_IF_ERROR(learning::SaveModel(*fitted.model->model, fitted.model->classes,
+                                                fitted.model->preprocessing, path));
   char line[200];
   std::snprintf(line, sizeof line,
                 "action model: %s saved to %s after %.0f s; test %.1f%% per sample (random split)",
-                options.kind.c_str(), path.c_str(), elapsed(), 100 * scores.per_sample_accuracy);
+                options.kind.c_str(), path.c_str(), elapsed(), 100 * fitted.test_accuracy);
   say(line);
-  auto out = std::make_shared<learning::LoadedModel>();
-  out->model = std::move(model);
-  out->classes = ActionClasses();
-  out->preprocessing = data.preprocessing;
-  return std::shared_ptr<const learning::LoadedModel>(std::move(out));
+  return fitted.model;
 }
 
 }  // namespace anchoring::pipeline

@@ -4,3 +4,4 @@ anchoring_add_test(pipeline_perception_sim_test SRCS perception_sim_test.cc DEPS
 anchoring_add_test(pipeline_evaluation_test SRCS evaluation_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_action_dataset_test SRCS action_dataset_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_real_actions_test SRCS real_actions_test.cc DEPS anchoring::pipeline LABEL unit)
+anchoring_add_test(pipeline_training_jobs_test SRCS training_jobs_test.cc DEPS anchoring::pipeline LABEL unit)

@@ -1,9 +1,12 @@
 #include "anchoring/pipeline/engine.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <tuple>
 
 #include "anchoring/core/log.h"
+#include "anchoring/pipeline/action_dataset.h"
 #include "apply_feedback.h"
 #include "recognition_input.h"
 
@@ -84,11 +87,19 @@ Engine::Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions option
   if (options.action_model) {
     actions->model_state = ActionModelState::kReady;
     actions->model_kind = options.action_model->model->kind();
+    actions->model_name = options.action_model_name;
     actions->classes = options.action_model->classes;
     recognizer_ = std::make_unique<learning::ActionRecognizer>(options.action_model, options.recognizer);
   }
   status_.action_model = actions->model_state;
   actions_ = std::move(actions);
+  if (!options_.models_dir.empty())
+    training_ = std::make_unique<TrainingJobs>(
+        options_.models_dir,
+        [this](const TrainRequest& request, std::stop_token stop) { return GatherTrainingData(request, stop); },
+        [this](std::shared_ptr<const learning::LoadedModel> model, const JobInfo& job) {
+          AdoptActionModel(std::move(model), job.model_name);
+        });
 }
 
 PerceptSet Engine::Perceive(const Frame& frame) {
@@ -123,25 +134,83 @@ void Engine::Stop() {
 void Engine::MakeActionModel(std::stop_token stop) {
   Result<std::shared_ptr<const learning::LoadedModel>> model = options_.make_action_model(options_.classifier, stop);
   if (!model.ok() && model.status().code() == StatusCode::kCancelled) return;
+  if (model.ok()) return AdoptActionModel(*model, options_.action_model_name);
   auto next = std::make_shared<ActionsSnapshot>();
   {
     std::lock_guard lock(actions_mutex_);
     *next = *actions_;
-    if (model.ok()) {
-      next->model_state = ActionModelState::kReady;
-      next->model_kind = (*model)->model->kind();
-      next->classes = (*model)->classes;
-      pending_model_ = *model;
-      LOG_INFO << "action recognition: " << next->model_kind << " model ready";
-    } else {
-      next->model_state = ActionModelState::kFailed;
-      next->model_error = model.status().ToString();
-      LOG_ERROR << "action recognition is off: " << model.status();
-    }
+    next->model_state = ActionModelState::kFailed;
+    next->model_error = model.status().ToString();
+    LOG_ERROR << "action recognition is off: " << model.status();
     actions_ = next;
   }
   std::lock_guard lock(mutex_);
   status_.action_model = next->model_state;
+}
+
+void Engine::AdoptActionModel(std::shared_ptr<const learning::LoadedModel> model, const std::string& name) {
+  {
+    std::lock_guard lock(actions_mutex_);
+    auto next = std::make_shared<ActionsSnapshot>(*actions_);
+    next->model_state = ActionModelState::kReady;
+    next->model_kind = model->model->kind();
+    next->model_name = name;
+    next->model_error.clear();
+    next->classes = model->classes;
+    pending_model_ = std::move(model);
+    LOG_INFO << "action recognition: " << next->model_kind << " model " << name << " ready";
+    actions_ = std::move(next);
+  }
+  std::lock_guard lock(mutex_);
+  status_.action_model = ActionModelState::kReady;
+}
+
+Result<TrainingData> Engine::GatherTrainingData(const TrainRequest& request, std::stop_token stop) const {
+  TrainingData data;
+  data.classes = ActionClasses();
+  if (request.builtin_data && !options_.builtin_dataset.empty() && std::filesystem::exists(options_.builtin_dataset)) {
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<ActionEpisode> builtin, LoadActionDataset(options_.builtin_dataset));
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<learning::LabelledTrajectory> labelled, Labelled(builtin));
+    data.builtin = static_cast<int>(labelled.size());
+    for (learning::LabelledTrajectory& l : labelled) data.episodes.push_back(std::move(l));
+  }
+  if (stop.stop_requested()) return CancelledError("training stopped");
+  return data;
+}
+
+Result<JobInfo> Engine::StartTraining(const TrainRequest& request) {
+  if (!training_) return FailedPreconditionError("this daemon trains no models: it was started without a models folder");
+  return training_->Start(request);
+}
+
+Result<JobInfo> Engine::Job(std::uint64_t id) const {
+  if (!training_) return NotFoundError("no training job " + std::to_string(id)).WithDetail("job_id", std::to_string(id));
+  return training_->Find(id);
+}
+
+std::vector<JobInfo> Engine::Jobs() const { return training_ ? training_->List() : std::vector<JobInfo>{}; }
+
+std::vector<Engine::ModelFile> Engine::ModelFiles() const {
+  std::vector<ModelFile> out;
+  std::error_code ec;
+  if (options_.models_dir.empty()) return out;
+  for (const auto& entry : std::filesystem::directory_iterator(options_.models_dir, ec)) {
+    const std::filesystem::path& path = entry.path();
+    if (path.extension() != ".json" || path.stem().extension() == ".dataset") continue;
+    ModelFile file;
+    file.name = path.stem().string();
+    file.path = path.string();
+    Result<learning::LoadedModel> loaded = learning::LoadModel(path);
+    if (loaded.ok()) {
+      file.kind = loaded->model->kind();
+      file.classes = loaded->classes;
+    } else {
+      file.error = loaded.status().message();
+    }
+    out.push_back(std::move(file));
+  }
+  std::sort(out.begin(), out.end(), [](const ModelFile& a, const ModelFile& b) { return a.name < b.name; });
+  return out;
 }
 
 namespace {
@@ -225,10 +294,13 @@ std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percep
 
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
   if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
-  if (!recognizer_) {
+  {
+    // A new model (the first, or a training job's): the recogniser and the
+    // feedback start again with it.
     std::lock_guard lock(actions_mutex_);
     if (pending_model_) {
       recognizer_ = std::make_unique<learning::ActionRecognizer>(pending_model_, options_.recognizer);
+      feedback_.reset();
       pending_model_.reset();
     }
   }

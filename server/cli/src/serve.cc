@@ -224,6 +224,14 @@ int RunServe(const po::variables_map& vm) {
       return std::shared_ptr<const perception::Classifier>(std::move(classifier));
     };
   }
+  // Training jobs (POST /api/v1/models/train) save beside the built-in model,
+  // and may add its data set to the user's labelled episodes.
+  {
+    std::filesystem::path builtin = BuiltinActionModelPath(config.data_dir);
+    engine_options.models_dir = builtin.parent_path().string();
+    engine_options.builtin_dataset = builtin.replace_extension(".dataset.json").string();
+  }
+  engine_options.action_model_name = config.actions;
   if (config.actions == "builtin") {
     const std::filesystem::path model = BuiltinActionModelPath(config.data_dir);
     const perception::PerceiverOptions perceiver = engine_options.perceiver;

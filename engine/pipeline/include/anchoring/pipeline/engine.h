@@ -33,6 +33,7 @@
 #include "anchoring/learning/recognizer.h"
 #include "anchoring/perception/description.h"
 #include "anchoring/perception/perceiver.h"
+#include "anchoring/pipeline/training_jobs.h"
 #include "anchoring/sensor/frame_source.h"
 
 namespace anchoring::pipeline {
@@ -79,6 +80,15 @@ struct EngineOptions {
   /// affordance and relatedness when there is one. Needs action recognition.
   bool feedback = true;
   affordance::FeedbackOptions feedback_options;
+  /// The action model's name in /api/v1/models ("builtin", a file's path).
+  std::string action_model_name;
+  /// Where training jobs save their models (training_jobs.h, POST
+  /// /api/v1/models/train); empty: StartTraining answers kFailedPrecondition.
+  std::string models_dir;
+  /// The built-in data set (saved beside the built-in model by
+  /// action_model_training.h), which a job adds to the labelled episodes
+  /// when asked and when the file exists.
+  std::string builtin_dataset;
 };
 
 /// The action model's state: none configured, being made (loaded or
@@ -109,6 +119,7 @@ struct ActionsSnapshot {
   ActionModelState model_state = ActionModelState::kNone;
   std::string model_error;   // for kFailed
   std::string model_kind;    // "lstm", ... when ready
+  std::string model_name;    // EngineOptions::action_model_name, or the training job's "trained-N"
   std::vector<std::string> classes;
   std::vector<RecognizedAction> live;      // by action_id
   std::vector<RecognizedAction> finished;  // the last ones, oldest first
@@ -194,6 +205,23 @@ class Engine {
   /// The service's counters; nullopt without a database.
   std::optional<affordance::ConceptNetHealth> ConceptNetHealth() const;
 
+  // Training (training_jobs.h): a job fits a model on the labelled episodes
+  // and, when asked, the built-in data set, saves it in models_dir, and (when
+  // request.activate) the recogniser continues with it (its live pairs start
+  // again). kFailedPrecondition without models_dir or while a job runs.
+  Result<JobInfo> StartTraining(const TrainRequest& request);
+  Result<JobInfo> Job(std::uint64_t id) const;
+  std::vector<JobInfo> Jobs() const;
+  /// The model files in models_dir (*.json), by name.
+  struct ModelFile {
+    std::string name;  // the file's stem: "builtin_actions-v2", "trained-3"
+    std::string path;
+    std::string kind;  // from the file; "" when it is unreadable
+    std::vector<std::string> classes;
+    std::string error;  // why it is unreadable
+  };
+  std::vector<ModelFile> ModelFiles() const;
+
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
          std::unique_ptr<history::Store> store);
@@ -243,6 +271,10 @@ class Engine {
   };
   std::map<std::pair<std::string, std::string>, KnownAffordance> affords_;
   std::optional<double> CategoryAffords(const std::string& anchor_id, const std::string& action);
+  /// Hands a model to the pipeline thread, which recognises with it from the next frame.
+  void AdoptActionModel(std::shared_ptr<const learning::LoadedModel> model, const std::string& name);
+  std::unique_ptr<TrainingJobs> training_;  // null without models_dir
+  Result<TrainingData> GatherTrainingData(const TrainRequest& request, std::stop_token stop) const;
   std::jthread pipeline_thread_;
   std::jthread stats_thread_;
   std::jthread model_thread_;

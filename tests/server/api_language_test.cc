@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "anchoring/affordance/knowledge_base.h"
 #include "served_engine.h"
@@ -100,6 +101,8 @@ class LanguageApiTest : public ::testing::Test {
   }
   void StartWithHistory(pipeline::EngineOptions& options) {
     options.db_path = served_.db();
+    options.models_dir = (std::filesystem::path(served_.db()).parent_path() / "models").string();
+    std::filesystem::create_directories(options.models_dir);
     // An offline ConceptNet base in which the whisk affords every action and the bowl none.
     const std::filesystem::path csv = std::filesystem::path(served_.db()).parent_path() / "whisk.csv";
     std::ofstream out(csv);
@@ -316,6 +319,24 @@ TEST_F(LanguageApiTest, ASentenceLabelsTheWindowAsAnEpisodeForTraining) {
   EXPECT_NEAR((t->trajectory.b.front() - t->trajectory.b.back()).norm(), 0.0f, 1e-4f);
   EXPECT_NEAR(t->trajectory.a.front().z() - t->trajectory.b.front().z(), 0.05f, 1e-3f);
   EXPECT_EQ(served_.engine().EpisodeTrajectories(99).status().code(), StatusCode::kNotFound);
+
+  // A training job takes it: one labelled episode, no built-in data set.
+  pipeline::TrainRequest request;
+  request.builtin_data = false;
+  request.activate = false;
+  request.max_epochs = 1;
+  Result<pipeline::JobInfo> job = served_.engine().StartTraining(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  Result<pipeline::JobInfo> info = job;
+  for (int i = 0; i < 600 && info.ok() && (info->state == pipeline::JobState::kQueued ||
+                                           info->state == pipeline::JobState::kRunning); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // a poll, not a timing assertion
+    info = served_.engine().Job(job->id);
+  }
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(pipeline::JobStateName(info->state), std::string("succeeded")) << info->error;
+  EXPECT_EQ(info->labelled_episodes, 1);
+  EXPECT_EQ(info->builtin_episodes, 0);
 }
 
 TEST_F(LanguageApiTest, BadSentencesAre4xxNamingTheFieldOrTheWords) {

@@ -305,6 +305,9 @@ TEST_F(LanguageApiTest, ASentenceLabelsTheWindowAsAnEpisodeForTraining) {
             Error(404, "NOT_FOUND", "episode 99 does not exist", {{"episode_id", "99"}}));
   EXPECT_EQ(Get("/api/v1/episodes/abc", 400)["error"]["details"], json({{"field", "episode_id"}}));
   EXPECT_EQ(Get("/api/v1/episodes?limit=0", 400)["error"]["details"], json({{"field", "limit"}}));
+  EXPECT_EQ(Get("/api/v1/episodes?action=juggle", 422)["error"]["details"],
+            json({{"field", "action"}, {"words", "juggle"}}));
+  EXPECT_EQ(Get("/api/v1/episodes?action=mixing")["episodes"].size(), 1u) << "a synonym names its class";
 
   // The episode is a trajectory pair for training: the whisk (a) and the
   // bowl (b) at each of the 45 frames from 0.8 s to 5.2 s, labelled stir.

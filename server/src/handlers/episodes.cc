@@ -21,7 +21,9 @@ Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::E
   history::EpisodeQuery query;
   query.action = OptionalQuery(request, "action");
   if (query.action && !language::ActionOfVerb(*query.action))
-    return InvalidArgumentError("unknown action '" + *query.action + "'").WithDetail("field", "action");
+    return InvalidArgumentError("unknown action '" + *query.action + "' (one of pour, put, stir, grate, slice, or a synonym)")
+        .WithDetail("field", "action")
+        .WithDetail("words", *query.action);
   if (query.action) query.action = language::ActionOfVerb(*query.action);
   ANCHORING_ASSIGN_OR_RETURN(query.limit, LimitQuery(request, 100, 10'000));
   ANCHORING_ASSIGN_OR_RETURN(std::vector<history::EpisodeRecord> episodes, engine.Episodes(query));

@@ -35,10 +35,17 @@ std::string Join(const std::vector<std::string>& words) {
   return out;
 }
 
+// At most kShownWords words, then " ...": an error never echoes a huge body.
+constexpr std::size_t kShownWords = 20;
+std::string Shown(const std::vector<std::string>& words) {
+  if (words.size() <= kShownWords) return Join(words);
+  return Join(std::vector<std::string>(words.begin(), words.begin() + kShownWords)) + " ...";
+}
+
 Status Unparsed(const std::string& what, const std::vector<std::string>& words, const std::string& field) {
-  return InvalidArgumentError("cannot understand " + what + " '" + Join(words) + "'")
+  return InvalidArgumentError("cannot understand " + what + " '" + Shown(words) + "'")
       .WithDetail("field", field)
-      .WithDetail("words", Join(words));
+      .WithDetail("words", Shown(words));
 }
 
 // Reads the longest noun phrase at words[i...] (determiners and adjectives
@@ -161,9 +168,9 @@ Result<ParsedSentence> ParseSentence(const std::string& text, const std::string&
     std::vector<std::string> content;
     for (const std::string& w : words)
       if (!IsFiller(w)) content.push_back(w);
-    return InvalidArgumentError("no action verb (pour, put, stir, grate, slice or a synonym) in '" + Join(words) + "'")
+    return InvalidArgumentError("no action verb (pour, put, stir, grate, slice or a synonym) in '" + Shown(words) + "'")
         .WithDetail("field", field)
-        .WithDetail("words", Join(content));
+        .WithDetail("words", Shown(content));
   }
   if (!second_verb.empty())
     return InvalidArgumentError("one action per " + field + ": '" + out.verb + "' and '" + second_verb + "'")

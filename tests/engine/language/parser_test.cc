@@ -130,6 +130,16 @@ TEST(LanguageTest, UnknownWordsAreNamedInOrder) {
   EXPECT_EQ(s.status().details(), (std::map<std::string, std::string>{{"field", "text"}, {"words", "zorblax flimflam"}}));
 }
 
+TEST(LanguageTest, AHugeTextIsNamedByItsFirstTwentyUnknownWords) {
+  std::string text = "stir";
+  for (int i = 0; i < 10000; ++i) text += " blah" + std::to_string(i);
+  Result<ParsedSentence> s = ParseSentence(text);
+  ASSERT_FALSE(s.ok());
+  std::string want;
+  for (int i = 0; i < 20; ++i) want += (i ? " blah" : "blah") + std::to_string(i);
+  EXPECT_EQ(s.status().details().at("words"), want + " ...");
+}
+
 TEST(LanguageTest, NoActionVerbOrTwoOfThemFailNamingThem) {
   Result<ParsedSentence> none = ParseSentence("I am eating the lemon");
   ASSERT_FALSE(none.ok());

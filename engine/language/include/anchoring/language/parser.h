@@ -35,7 +35,8 @@
 //            milk, soup, ...) are accepted but name no anchor.
 // Any other word makes the parse fail with kInvalidArgument whose details
 // are {"field": <the caller's field>, "words": "w1 w2"} (the unknown words,
-// in order, space-separated); the message names them too.
+// in order, space-separated, the first 20 then " ..."); the message names
+// them too.
 #ifndef ANCHORING_LANGUAGE_PARSER_H_
 #define ANCHORING_LANGUAGE_PARSER_H_
 

@@ -5,7 +5,7 @@ namespace anchoring::server {
 int HttpStatusFor(const Status& status) {
   switch (status.code()) {
     case StatusCode::kOk: return 200;
-    case StatusCode::kInvalidArgument:
+    case StatusCode::kInvalidArgument: return status.details().count("content_type") ? 415 : 400;
     case StatusCode::kFailedPrecondition:
     case StatusCode::kOutOfRange: return 400;
     case StatusCode::kUnauthenticated: return 401;

@@ -11,7 +11,8 @@
 namespace anchoring::server {
 
 /// google.rpc.Code's HTTP mapping, with 413 for a body over the limit
-/// (kResourceExhausted with detail "limit").
+/// (kResourceExhausted with detail "limit") and 415 for a body that is not
+/// JSON by its Content-Type (kInvalidArgument with detail "content_type").
 int HttpStatusFor(const Status& status);
 
 /// The error body for a failed Status.

@@ -12,7 +12,14 @@ namespace net = boost::asio;
 
 namespace {
 constexpr std::uint32_t kHeaderLimit = 16 * 1024;
+
+// 50, 0.5, 1e-06: the shortest form, for messages.
+std::string Number(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", value);
+  return buf;
 }
+}  // namespace
 
 std::string SharedState::NextRequestId() {
   // splitmix64 of (seed + counter): unique per request, unguessable enough for logs.
@@ -26,7 +33,16 @@ std::string SharedState::NextRequestId() {
 }
 
 HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<SharedState> state)
-    : stream_(std::move(socket)), state_(std::move(state)) {}
+    : stream_(std::move(socket)), state_(std::move(state)) {
+  beast::error_code ec;
+  const net::ip::address peer = stream_.socket().remote_endpoint(ec).address();
+  client_ = ec ? "unknown" : peer.to_string();
+  bool loopback = !ec && (peer.is_v4() ? peer.to_v4().is_loopback()
+                                       : peer.to_v6().is_loopback() ||
+                                             (peer.to_v6().is_v4_mapped() &&
+                                              net::ip::make_address_v4(net::ip::v4_mapped, peer.to_v6()).is_loopback()));
+  rate_limited_ = state_->rate_limiter && (!loopback || state_->options.rate_limit_loopback);
+}
 
 void HttpSession::Run() {
   net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
@@ -49,6 +65,7 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
     drain_after_reply_ = true;
     return Reply(Router::ErrorResponse(ResourceExhaustedError("the request body is over the limit of " +
                                                               std::to_string(state_->options.body_limit) + " bytes")
+                                           .WithDetail("field", "body")
                                            .WithDetail("limit", std::to_string(state_->options.body_limit)),
                                        request_id),
                  11, /*keep_alive=*/false);
@@ -56,6 +73,7 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
   if (ec == http::error::header_limit) {
     return Reply(Router::ErrorResponse(ResourceExhaustedError("the request headers are over the limit of " +
                                                               std::to_string(kHeaderLimit) + " bytes")
+                                           .WithDetail("field", "headers")
                                            .WithDetail("limit", std::to_string(kHeaderLimit)),
                                        request_id),
                  11, false);
@@ -65,10 +83,27 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
                  11, false);
   }
   http::request<http::string_body> request = parser_->release();
+  if (rate_limited_) {
+    if (const long retry_after = state_->rate_limiter->Take(client_, std::chrono::steady_clock::now())) {
+      ApiResponse limited = Router::ErrorResponse(
+          ResourceExhaustedError("too many requests from " + client_ + ": at most " +
+                                 Number(state_->options.rate_limit) + " a second (burst " +
+                                 Number(state_->options.rate_burst) + "); retry after " +
+                                 std::to_string(retry_after) + " s")
+              .WithDetail("retry_after_s", std::to_string(retry_after)),
+          request_id);
+      limited.headers.emplace_back("Retry-After", std::to_string(retry_after));
+      return Reply(limited, request.version(), request.keep_alive());
+    }
+  }
   ApiRequest api;
   api.method = std::string(request.method_string());
   api.request_id = request_id;
   api.body = std::move(request.body());
+  if (const auto it = request.find(http::field::authorization); it != request.end())
+    api.headers.emplace("authorization", std::string(it->value()));
+  if (const auto it = request.find(http::field::content_type); it != request.end())
+    api.headers.emplace("content-type", std::string(it->value()));
   Status parsed = ParseTarget(std::string_view(request.target().data(), request.target().size()), api.path, api.query);
   const ApiResponse response = parsed.ok() ? state_->router.Dispatch(std::move(api))
                                            : Router::ErrorResponse(parsed, request_id);

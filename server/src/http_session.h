@@ -1,5 +1,6 @@
 // One HTTP connection: read a request (header and body limits, read timeout),
-// route it, write the response, and keep the connection alive if asked.
+// take a token from its client's rate-limit bucket, route it, write the
+// response, and keep the connection alive if asked.
 // Lives in shared_ptrs held by its pending async operations (Beast style).
 #ifndef ANCHORING_SERVER_SRC_HTTP_SESSION_H_
 #define ANCHORING_SERVER_SRC_HTTP_SESSION_H_
@@ -36,6 +37,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;
   std::shared_ptr<SharedState> state_;
+  std::string client_;          // the peer's address: the rate limit's key
+  bool rate_limited_ = false;   // whether this client is subject to the rate limit
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   boost::beast::http::response<boost::beast::http::string_body> response_;
   bool drain_after_reply_ = false;

@@ -2,6 +2,7 @@
 
 #include "anchoring/core/log.h"
 #include "errors.h"
+#include "security.h"
 
 namespace anchoring::server {
 
@@ -58,6 +59,8 @@ Status ParseTarget(std::string_view target, std::string& path, std::map<std::str
   ANCHORING_ASSIGN_OR_RETURN(path, Decode(target.substr(0, q), /*plus_is_space=*/false));
   for (const std::string& segment : SplitPath(path))
     if (segment == "..") return BadTarget("'..' is not allowed in a path");
+  if (const auto bad = FirstInvalidUtf8(path))
+    return BadTarget("the path is not valid UTF-8 (byte " + std::to_string(*bad) + " after decoding)");
   query.clear();
   if (q == std::string_view::npos) return OkStatus();
   std::string_view rest = target.substr(q + 1);
@@ -68,10 +71,14 @@ Status ParseTarget(std::string_view target, std::string& path, std::map<std::str
     if (pair.empty()) continue;
     const std::size_t eq = pair.find('=');
     ANCHORING_ASSIGN_OR_RETURN(std::string key, Decode(pair.substr(0, eq), true));
+    if (FirstInvalidUtf8(key))
+      return InvalidArgumentError("a query parameter's name is not valid UTF-8").WithDetail("field", "query");
     std::string value;
     if (eq != std::string_view::npos) {
       ANCHORING_ASSIGN_OR_RETURN(value, Decode(pair.substr(eq + 1), true));
     }
+    if (FirstInvalidUtf8(value))
+      return InvalidArgumentError("query parameter '" + key + "' is not valid UTF-8").WithDetail("field", key);
     if (query.count(key))
       return InvalidArgumentError("query parameter '" + key + "' is given twice").WithDetail("field", key);
     query.emplace(std::move(key), std::move(value));
@@ -88,6 +95,18 @@ void Router::Add(std::string method, std::string pattern, Handler handler) {
 
 void Router::AddWithHeaders(std::string method, std::string pattern, ReplyHandler handler) {
   routes_.push_back({std::move(method), SplitPath(pattern), std::move(handler)});
+}
+
+void Router::AddCheck(Check check) { checks_.push_back(std::move(check)); }
+
+std::vector<std::pair<std::string, std::string>> Router::routes() const {
+  std::vector<std::pair<std::string, std::string>> table;
+  for (const Route& route : routes_) {
+    std::string pattern;
+    for (const std::string& segment : route.segments) pattern += "/" + segment;
+    table.emplace_back(route.method, pattern.empty() ? "/" : pattern);
+  }
+  return table;
 }
 
 bool Router::Match(const Route& route, const std::vector<std::string>& segments,
@@ -115,6 +134,8 @@ ApiResponse Router::ErrorResponse(const Status& status, const std::string& reque
   ApiResponse response;
   response.status = HttpStatusFor(status);
   response.body = ErrorJson(status, request_id).dump();
+  if (status.code() == StatusCode::kUnauthenticated)
+    response.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"anchord\"");
   return response;
 }
 
@@ -129,6 +150,8 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
       continue;
     }
     request.params = std::move(params);
+    for (const Check& check : checks_)
+      if (Status s = check(request); !s.ok()) return ErrorResponse(s, request.request_id);
     try {
       Result<Reply> result = route.handler(request);
       if (!result.ok()) return ErrorResponse(result.status(), request.request_id);

@@ -5,6 +5,10 @@
 // Unknown paths answer 404 NOT_FOUND, known paths with another method 405 with
 // an Allow header, both in the JSON error shape. A handler that throws answers
 // 500 INTERNAL; the exception text goes to the log, never to the client.
+// Before a matched route's handler runs, the router runs its checks (AddCheck):
+// the server installs the write rules there (bearer token, Content-Type,
+// UTF-8 and strict JSON bodies; security.h), so a route added later gets them
+// without doing anything.
 // Routes are added before serving; Dispatch() is then const and thread-safe.
 #ifndef ANCHORING_SERVER_SRC_ROUTER_H_
 #define ANCHORING_SERVER_SRC_ROUTER_H_
@@ -27,6 +31,7 @@ struct ApiRequest {
   std::map<std::string, std::string> query;   // decoded query parameters
   std::string body;
   std::string request_id;
+  std::map<std::string, std::string> headers;  // lower-case names; those the checks read (authorization, content-type)
 };
 
 struct ApiResponse {
@@ -47,7 +52,9 @@ struct Reply {
 using ReplyHandler = std::function<Result<Reply>(const ApiRequest&)>;
 
 /// Splits "/a/b?x=1&y=%20" into a decoded path and query. kInvalidArgument for
-/// bad percent-encoding, a NUL, or a ".." segment (no path escapes anywhere).
+/// bad percent-encoding, a NUL, a ".." segment (no path escapes anywhere), or
+/// a decoded path (field "path") or query parameter (field: its name, or
+/// "query" when the name itself is bad) that is not UTF-8.
 Status ParseTarget(std::string_view target, std::string& path, std::map<std::string, std::string>& query);
 
 class Router {
@@ -55,13 +62,23 @@ class Router {
   void Add(std::string method, std::string pattern, Handler handler);
   void AddWithHeaders(std::string method, std::string pattern, ReplyHandler handler);
 
+  /// A check run, in the order added, on every request that matches a route
+  /// (method and path) before its handler; the first failure is the response.
+  using Check = std::function<Status(const ApiRequest&)>;
+  void AddCheck(Check check);
+
+  /// The route table: (method, pattern) in the order added, for the test that
+  /// every route is documented in schema/api/openapi.json and back.
+  std::vector<std::pair<std::string, std::string>> routes() const;
+
   /// True when some route's pattern matches `path` (any method).
   bool Matches(const std::string& path) const;
 
   /// Routes one request; request.path and query must be parsed already.
   ApiResponse Dispatch(ApiRequest request) const;
 
-  /// The response for a failed Status, in the JSON error shape.
+  /// The response for a failed Status, in the JSON error shape (with
+  /// WWW-Authenticate: Bearer for kUnauthenticated, RFC 6750).
   static ApiResponse ErrorResponse(const Status& status, const std::string& request_id);
 
  private:
@@ -73,6 +90,7 @@ class Router {
   static bool Match(const Route& route, const std::vector<std::string>& segments,
                     std::map<std::string, std::string>* params);
   std::vector<Route> routes_;
+  std::vector<Check> checks_;
 };
 
 }  // namespace anchoring::server

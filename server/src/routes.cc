@@ -20,6 +20,7 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
   router.AddWithHeaders("GET", "/api/v1/conceptnet/uri", [&engine](const ApiRequest& r) { return ConceptNetUri(r, engine); });
   router.AddWithHeaders("GET", "/api/v1/conceptnet/c/{language}/{term}",
                         [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
+  router.Add("GET", "/api/v1/openapi.json", [](const ApiRequest& r) { return GetOpenApi(r); });
 }
 
 }  // namespace anchoring::server

@@ -22,11 +22,44 @@ struct Server::State {
   std::vector<std::thread> threads;
   std::mutex mutex;  // guards Start/Stop
 
+  std::function<void(Router&)> extra_routes;
+
   State(ServerOptions o, pipeline::Engine& e) : options(std::move(o)), engine(e), ioc(options.threads) {}
 };
 
-Server::Server(ServerOptions options, pipeline::Engine& engine)
+namespace {
+
+// Loopback: 127.0.0.0/8, ::1, and 127.x mapped into IPv6.
+bool IsLoopback(const net::ip::address& address) {
+  if (address.is_v4()) return address.to_v4().is_loopback();
+  const net::ip::address_v6 v6 = address.to_v6();
+  if (v6.is_v4_mapped()) return net::ip::make_address_v4(net::ip::v4_mapped, v6).is_loopback();
+  return v6.is_loopback();
+}
+
+}  // namespace
+
+Status CheckServerOptions(const ServerOptions& o) {
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(o.bind_address, ec);
+  if (ec) return InvalidArgumentError("--bind '" + o.bind_address + "' is not an IP address").WithDetail("field", "bind");
+  ANCHORING_RETURN_IF_ERROR(CheckTokenSyntax(o.token));
+  if (o.token.empty() && !IsLoopback(address))
+    return FailedPreconditionError("refusing to listen on " + o.bind_address +
+                                   " without a token: anyone on the network could change the daemon's state. "
+                                   "Give --token (or ANCHORD_TOKEN), or bind a loopback address such as 127.0.0.1")
+        .WithDetail("field", "token");
+  if (!(o.rate_limit >= 0 && o.rate_limit <= 1e9))
+    return InvalidArgumentError("--rate-limit must be in [0, 1e9] requests/s (0 turns it off)")
+        .WithDetail("field", "rate-limit");
+  if (!(o.rate_burst >= 1 && o.rate_burst <= 1e9))
+    return InvalidArgumentError("--rate-burst must be in [1, 1e9] requests").WithDetail("field", "rate-burst");
+  return OkStatus();
+}
+
+Server::Server(ServerOptions options, pipeline::Engine& engine, std::function<void(Router&)> extra_routes)
     : state_(std::make_unique<State>(std::move(options), engine)) {
+  state_->extra_routes = std::move(extra_routes);
   ANCHORING_THROW_UNLESS(state_->options.threads >= 1, state_->options.threads);
 }
 
@@ -35,15 +68,26 @@ Server::~Server() { Stop(); }
 Status Server::Start() {
   std::lock_guard lock(state_->mutex);
   ANCHORING_THROW_UNLESS(state_->threads.empty(), "Server::Start called twice");
-  boost::system::error_code ec;
-  const auto address = net::ip::make_address(state_->options.bind_address, ec);
-  if (ec)
-    return InvalidArgumentError("--bind '" + state_->options.bind_address + "' is not an IP address")
-        .WithDetail("field", "bind");
+  ANCHORING_RETURN_IF_ERROR(CheckServerOptions(state_->options));
+  const ServerOptions& o = state_->options;
+  const auto address = net::ip::make_address(o.bind_address);
   state_->shared = std::make_shared<SharedState>();
-  state_->shared->options = state_->options;
+  state_->shared->options = o;
   state_->shared->id_seed = std::random_device{}();
-  AddRoutes(state_->shared->router, state_->engine, state_->options);
+  if (o.rate_limit > 0) state_->shared->rate_limiter = std::make_unique<RateLimiter>(o.rate_limit, o.rate_burst);
+  Router& router = state_->shared->router;
+  // The write rules, for every route there is and will be (security.h).
+  router.AddCheck([token = o.token](const ApiRequest& r) -> Status {
+    if (!IsWriteMethod(r.method)) return OkStatus();
+    auto header = [&r](const char* name) {
+      const auto it = r.headers.find(name);
+      return it == r.headers.end() ? std::string_view() : std::string_view(it->second);
+    };
+    ANCHORING_RETURN_IF_ERROR(CheckBearer(header("authorization"), token));
+    return CheckJsonBody(header("content-type"), r.body);
+  });
+  AddRoutes(router, state_->engine, o);
+  if (state_->extra_routes) state_->extra_routes(router);
   state_->listener = std::make_shared<Listener>(state_->ioc, state_->shared);
   ANCHORING_RETURN_IF_ERROR(state_->listener->Bind({address, state_->options.port}));
   state_->listener->Run();
@@ -62,5 +106,10 @@ void Server::Stop() {
 }
 
 std::uint16_t Server::port() const { return state_->listener ? state_->listener->port() : 0; }
+
+std::vector<std::pair<std::string, std::string>> Server::routes() const {
+  std::lock_guard lock(state_->mutex);
+  return state_->shared ? state_->shared->router.routes() : std::vector<std::pair<std::string, std::string>>{};
+}
 
 }  // namespace anchoring::server

@@ -5,10 +5,12 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "anchoring/server/server.h"
 #include "router.h"
+#include "security.h"
 
 namespace anchoring::server {
 
@@ -17,6 +19,7 @@ struct SharedState {
   Router router;
   std::uint64_t id_seed = 0;
   std::atomic<std::uint64_t> requests{0};
+  std::unique_ptr<RateLimiter> rate_limiter;  // null when options.rate_limit is 0; thread-safe
 
   /// A fresh 8-hex-digit request id, for the error body and the log.
   std::string NextRequestId();

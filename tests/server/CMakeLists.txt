@@ -2,3 +2,10 @@ anchoring_add_test(server_api_health_test SRCS api_health_test.cc DEPS anchoring
 anchoring_add_test(server_api_anchors_test SRCS api_anchors_test.cc DEPS anchoring::server anchoring::client LABEL api)
 anchoring_add_test(server_api_actions_test SRCS api_actions_test.cc DEPS anchoring::server anchoring::client LABEL api)
 anchoring_add_test(server_api_affordances_test SRCS api_affordances_test.cc DEPS anchoring::server anchoring::client LABEL api)
+anchoring_add_test(server_api_openapi_test SRCS api_openapi_test.cc DEPS anchoring::server anchoring::client LABEL api)
+target_compile_definitions(server_api_openapi_test PRIVATE ANCHORING_SCHEMA_DIR="${PROJECT_SOURCE_DIR}/schema/api")
+# White-box: the security rules and the router's checks, from server/src.
+anchoring_add_test(server_security_test SRCS security_test.cc DEPS anchoring::server LABEL unit)
+target_include_directories(server_security_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+anchoring_add_test(server_api_security_test SRCS api_security_test.cc DEPS anchoring::server anchoring::client LABEL api)
+target_include_directories(server_api_security_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -36,14 +37,15 @@ class ServedEngine {
   /// The database file in the folder.
   std::string db() const { return (dir_ / "anchord.db").string(); }
 
-  /// Opens the engine on `source`, serves it, starts it, and waits until the
-  /// source has ended and the history is committed.
-  Status Start(std::unique_ptr<sensor::FrameSource> source, pipeline::EngineOptions options, Clock& clock) {
+  /// Opens the engine on `source`, serves it (with `server_options` on an
+  /// ephemeral loopback port, and `extra_routes` after the API's), starts it,
+  /// and waits until the source has ended and the history is committed.
+  Status Start(std::unique_ptr<sensor::FrameSource> source, pipeline::EngineOptions options, Clock& clock,
+               ServerOptions server_options = {}, std::function<void(Router&)> extra_routes = {}) {
     options.log_stats = false;
     ANCHORING_ASSIGN_OR_RETURN(engine_, pipeline::Engine::Open(std::move(source), options, clock));
-    ServerOptions server_options;
     server_options.port = 0;
-    server_ = std::make_unique<Server>(server_options, *engine_);
+    server_ = std::make_unique<Server>(server_options, *engine_, std::move(extra_routes));
     ANCHORING_RETURN_IF_ERROR(server_->Start());
     engine_->Start();
     if (!engine_->WaitForSourceEnd(std::chrono::seconds(10))) return DeadlineExceededError("the source did not end");
@@ -60,6 +62,10 @@ class ServedEngine {
     EXPECT_EQ(r->status, want_status) << target << ": " << r->body;
     return *r;
   }
+
+  pipeline::Engine& engine() { return *engine_; }
+  Server& server() { return *server_; }
+  std::uint16_t port() const { return server_->port(); }
 
  private:
   std::filesystem::path dir_;

@@ -5,6 +5,7 @@
 #include <thread>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <sstream>
 #include <filesystem>
 #include <iostream>
@@ -85,6 +86,16 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   c.server.threads = vm["http-threads"].as<int>();
   if (c.server.threads < 1 || c.server.threads > 64) return InvalidArgumentError("--http-threads must be in [1, 64]");
   c.server.version = ANCHORING_VERSION;
+  // The token: the flag (or config key), else $ANCHORD_TOKEN. Server::Start
+  // checks its syntax and refuses a non-loopback --bind without one.
+  if (vm.count("token")) {
+    c.server.token = vm["token"].as<std::string>();
+  } else if (const char* env = std::getenv("ANCHORD_TOKEN"); env != nullptr) {
+    c.server.token = env;
+  }
+  c.server.rate_limit = vm["rate-limit"].as<double>();
+  c.server.rate_burst = vm["rate-burst"].as<double>();
+  ANCHORING_RETURN_IF_ERROR(server::CheckServerOptions(c.server));  // before the long start-up
   c.data_dir = vm.count("data-dir") ? vm["data-dir"].as<std::string>() : DefaultDataDir();
   c.db = vm.count("db") ? vm["db"].as<std::string>() : c.data_dir + "/anchord.db";
   ANCHORING_ASSIGN_OR_RETURN(c.log_level, ParseLogLevel(vm["log-level"].as<std::string>()));
@@ -137,6 +148,13 @@ po::options_description ServeFlags() {
       ("port", po::value<int>()->default_value(8080), "HTTP port (0 picks a free one)")
       ("bind", po::value<std::string>()->default_value("127.0.0.1"), "address to listen on")
       ("http-threads", po::value<int>()->default_value(1), "threads serving HTTP")
+      ("token", po::value<std::string>(),
+       "writes (POST, PUT, PATCH, DELETE) need 'Authorization: Bearer TOKEN' (16-256 printable characters); "
+       "default $ANCHORD_TOKEN; a --bind that is not loopback needs one. Prefer the variable or the config file: "
+       "flags show in ps")
+      ("rate-limit", po::value<double>()->default_value(50),
+       "requests per second per client address not on loopback; 0 turns the limit off (429 with Retry-After beyond)")
+      ("rate-burst", po::value<double>()->default_value(100), "requests at once per client address")
       ("data-dir", po::value<std::string>(), "where anchord keeps its files (default $XDG_DATA_HOME/anchord)")
       ("db", po::value<std::string>(), "the SQLite history database (default DATA_DIR/anchord.db; '' keeps none)")
       ("log-level", po::value<std::string>()->default_value("info"), "debug, info, warning or error")

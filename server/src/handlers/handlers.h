@@ -39,6 +39,11 @@ Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::E
 /// GET /api/v1/conceptnet/uri?language=en&text=Wooden Spoon -> {"@id": "/c/en/wooden_spoon"}
 Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine);
 
+/// GET /api/v1/openapi.json: the OpenAPI 3.1 document of this API.
+Result<nlohmann::json> GetOpenApi(const ApiRequest& request);
+/// schema/api/openapi.json's text, embedded at build time (generated openapi_document.cc).
+const std::string& OpenApiDocument();
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
 

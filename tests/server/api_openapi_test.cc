@@ -1,0 +1,225 @@
+// schema/api/openapi.json against the real server: GET /api/v1/openapi.json
+// serves the embedded document; every route in the router is documented and
+// every documented path is routed; and for every documented route and status,
+// a real request gets that status with a body that matches the documented
+// schema (and the documented headers). A route or status added later without
+// documentation, or documented without a case here, fails.
+#include "anchoring/server/server.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "anchoring/affordance/knowledge_base.h"
+#include "anchoring/testing/fake_conceptnet.h"
+#include "anchoring/testing/json_schema.h"
+#include "served_engine.h"
+
+namespace anchoring::server {
+namespace {
+
+using nlohmann::json;
+
+// 30 frames at 10 Hz: a bowl standing still, a whisk moving along x.
+class ScriptedDetections final : public sensor::FrameSource {
+ public:
+  Status Open() override { return OkStatus(); }
+  Result<Frame> Next() override {
+    if (next_ >= 30) return OutOfRangeError("end");
+    Frame f;
+    f.sequence = next_;
+    f.stamp = TimeFromSeconds(next_ * 0.1);
+    auto box = [](Eigen::Vector3f c, float half) { return AlignedBox3{c.array() - half, c.array() + half}; };
+    f.detections.push_back({"bowl", 1.0f, box({0, 0, 1}, 0.08f), "bowl_1"});
+    f.detections.push_back({"whisk", 0.9f, box({0.3f + 0.01f * next_, 0, 1}, 0.05f), "whisk_1"});
+    ++next_;
+    return f;
+  }
+  std::string description() const override { return "scripted"; }
+
+ private:
+  int next_ = 0;
+};
+
+json ReadDocument() {
+  std::ifstream in(std::string(ANCHORING_SCHEMA_DIR) + "/openapi.json");
+  return json::parse(in);
+}
+
+// Which server answers a case: the full one, one whose ConceptNet base is
+// empty (503), or one whose rate limit is spent (429).
+enum class Served { kFull, kEmptyBase, kSpent };
+
+struct Case {
+  std::string path;    // the documented path
+  std::string status;  // the documented status
+  std::string target;  // a real request that gets it
+  Served served = Served::kFull;
+};
+
+const std::vector<Case>& Cases() {
+  static const std::vector<Case> kCases = {
+      {"/api/v1/health", "200", "/api/v1/health"},
+      {"/api/v1/health", "400", "/api/v1/health?verbose=1"},
+      {"/api/v1/anchors", "200", "/api/v1/anchors"},
+      {"/api/v1/anchors", "400", "/api/v1/anchors?state=gone"},
+      {"/api/v1/anchors/{anchor_id}", "200", "/api/v1/anchors/bowl-1"},
+      {"/api/v1/anchors/{anchor_id}", "400", "/api/v1/anchors/NOT%20AN%20ID"},
+      {"/api/v1/anchors/{anchor_id}", "404", "/api/v1/anchors/nope-9"},
+      {"/api/v1/anchors/{anchor_id}/history", "200", "/api/v1/anchors/whisk-1/history?limit=3"},
+      {"/api/v1/anchors/{anchor_id}/history", "400", "/api/v1/anchors/whisk-1/history?limit=0"},
+      {"/api/v1/anchors/{anchor_id}/history", "404", "/api/v1/anchors/nope-9/history"},
+      {"/api/v1/events", "200", "/api/v1/events"},
+      {"/api/v1/events", "400", "/api/v1/events?kind=eat"},
+      {"/api/v1/actions", "200", "/api/v1/actions"},
+      {"/api/v1/actions", "400", "/api/v1/actions?anchor_id=NOT!"},
+      {"/api/v1/affordances", "200", "/api/v1/affordances?concept=wooden_spoon&action=stir"},
+      {"/api/v1/affordances", "400", "/api/v1/affordances?concept=spoon"},
+      {"/api/v1/affordances", "503", "/api/v1/affordances?concept=spoon&action=stir", Served::kEmptyBase},
+      {"/api/v1/conceptnet/query", "200", "/api/v1/conceptnet/query?node=/c/en/spoon&limit=3"},
+      {"/api/v1/conceptnet/query", "400", "/api/v1/conceptnet/query?rel="},
+      {"/api/v1/conceptnet/query", "503", "/api/v1/conceptnet/query?node=/c/en/spoon", Served::kEmptyBase},
+      {"/api/v1/conceptnet/relatedness", "200", "/api/v1/conceptnet/relatedness?node1=spoon&node2=fork"},
+      {"/api/v1/conceptnet/relatedness", "400", "/api/v1/conceptnet/relatedness?node1=spoon"},
+      {"/api/v1/conceptnet/relatedness", "503", "/api/v1/conceptnet/relatedness?node1=spoon&node2=fork",
+       Served::kEmptyBase},
+      {"/api/v1/conceptnet/uri", "200", "/api/v1/conceptnet/uri?language=en&text=Wooden%20Spoon"},
+      {"/api/v1/conceptnet/uri", "400", "/api/v1/conceptnet/uri?language=en"},
+      {"/api/v1/conceptnet/c/{language}/{term}", "200", "/api/v1/conceptnet/c/en/knife?limit=2"},
+      {"/api/v1/conceptnet/c/{language}/{term}", "400", "/api/v1/conceptnet/c/en/knife?limit=0"},
+      {"/api/v1/conceptnet/c/{language}/{term}", "503", "/api/v1/conceptnet/c/en/knife", Served::kEmptyBase},
+      {"/api/v1/openapi.json", "200", "/api/v1/openapi.json"},
+      {"/api/v1/openapi.json", "400", "/api/v1/openapi.json?format=yaml"},
+  };
+  return kCases;
+}
+
+class OpenApiConformanceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("anchord_api_openapi_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+    testing::WriteSmallConceptNetCsv(dir_ / "kitchen.csv");
+    auto kb = affordance::KnowledgeBase::Open(full_.db());
+    ASSERT_TRUE(kb.ok()) << kb.status();
+    ASSERT_TRUE((*kb)->Import(dir_ / "kitchen.csv").ok());
+    kb->reset();
+
+    pipeline::EngineOptions options;
+    options.playback = {*sensor::Rate::Parse("max"), false};
+    options.db_path = options.conceptnet_db = full_.db();
+    options.conceptnet_offline = true;
+    ASSERT_TRUE(full_.Start(std::make_unique<ScriptedDetections>(), options, clock_).ok());
+
+    pipeline::EngineOptions empty = options;
+    empty.db_path = empty.conceptnet_db = empty_base_.db();
+    ASSERT_TRUE(empty_base_.Start(std::make_unique<ScriptedDetections>(), empty, clock_).ok());
+
+    // A second server on the full engine whose one token per client is gone
+    // after the first request (and refills in about 11 days).
+    ServerOptions spent;
+    spent.port = 0;
+    spent.rate_limit = 1e-6;
+    spent.rate_burst = 1;
+    spent.rate_limit_loopback = true;
+    spent_ = std::make_unique<Server>(spent, full_.engine());
+    ASSERT_TRUE(spent_->Start().ok());
+    ASSERT_EQ(client::Client("127.0.0.1", spent_->port()).Get("/api/v1/health")->status, 200);
+  }
+  void TearDown() override {
+    if (spent_) spent_->Stop();
+    std::filesystem::remove_all(dir_);
+  }
+
+  Result<client::Response> Request(Served served, const std::string& target) {
+    const std::uint16_t port = served == Served::kFull        ? full_.port()
+                               : served == Served::kEmptyBase ? empty_base_.port()
+                                                              : spent_->port();
+    return client::Client("127.0.0.1", port).Get(target);
+  }
+
+  std::filesystem::path dir_;
+  FakeClock clock_{TimeFromSeconds(1'800'000'000.0)};
+  ServedEngine full_{"api_openapi_full"};
+  ServedEngine empty_base_{"api_openapi_empty"};
+  std::unique_ptr<Server> spent_;
+  json doc_ = ReadDocument();
+  testing::JsonSchemaValidator validator_{doc_};
+};
+
+// The served document is the file, byte for byte as JSON.
+TEST_F(OpenApiConformanceTest, ServesTheDocument) {
+  Result<client::Response> r = Request(Served::kFull, "/api/v1/openapi.json");
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(r->headers.at("content-type"), "application/json");
+  EXPECT_EQ(r->json(), doc_);
+}
+
+// Every route is documented and every documented path is routed.
+TEST_F(OpenApiConformanceTest, RoutesAndDocumentAgree) {
+  std::set<std::pair<std::string, std::string>> routed, documented;
+  for (const auto& [method, pattern] : full_.server().routes()) routed.emplace(method, pattern);
+  for (const auto& [path, item] : doc_["paths"].items())
+    for (const auto& [method, operation] : item.items()) {
+      std::string upper = method;
+      for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      documented.emplace(upper, path);
+    }
+  for (const auto& route : routed)
+    EXPECT_TRUE(documented.count(route)) << route.first << " " << route.second << " is routed but not documented";
+  for (const auto& route : documented)
+    EXPECT_TRUE(routed.count(route)) << route.first << " " << route.second << " is documented but not routed";
+  EXPECT_FALSE(routed.empty());
+}
+
+// Every documented (route, status) has a case below, and every case is documented.
+TEST_F(OpenApiConformanceTest, EveryDocumentedStatusHasACase) {
+  std::set<std::pair<std::string, std::string>> documented, cased;
+  for (const auto& [path, item] : doc_["paths"].items())
+    for (const auto& [method, operation] : item.at("get").at("responses").items()) documented.emplace(path, method);
+  for (const Case& c : Cases()) cased.emplace(c.path, c.status);
+  for (const auto& [path, item] : doc_["paths"].items()) cased.emplace(path, "429");  // every route, below
+  for (const auto& d : documented) EXPECT_TRUE(cased.count(d)) << d.first << " " << d.second << " has no case";
+  for (const auto& c : cased) EXPECT_TRUE(documented.count(c)) << c.first << " " << c.second << " is not documented";
+}
+
+// The real responses match the document: status, schema and headers.
+TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
+  std::vector<Case> cases = Cases();
+  for (const auto& [path, item] : doc_["paths"].items()) {
+    std::string target = path;  // fill the captures with values that route
+    const std::vector<std::pair<std::string, std::string>> captures = {
+        {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}};
+    for (const auto& [name, value] : captures)
+      if (const auto at = target.find(name); at != std::string::npos) target.replace(at, name.size(), value);
+    cases.push_back({path, "429", target, Served::kSpent});
+  }
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.target + " (" + c.status + ")");
+    const json& response = doc_["paths"][c.path]["get"]["responses"][c.status];
+    ASSERT_TRUE(response.is_object()) << "not documented";
+    Result<client::Response> r = Request(c.served, c.target);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ(std::to_string(r->status), c.status) << r->body;
+    EXPECT_EQ(r->headers.at("content-type"), "application/json");
+    const json body = r->json();
+    ASSERT_FALSE(body.is_discarded()) << r->body;
+    EXPECT_EQ(testing::JoinErrors(validator_.Validate(body, response["content"]["application/json"]["schema"])), "")
+        << body.dump();
+    for (const auto& [header, spec] : response.value("headers", json::object()).items()) {
+      std::string lower = header;
+      for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      ASSERT_TRUE(r->headers.count(lower)) << header;
+      const std::string& value = r->headers.at(lower);
+      const json typed = spec["schema"].value("type", "") == "integer" ? json(std::stol(value)) : json(value);
+      EXPECT_EQ(testing::JoinErrors(validator_.Validate(typed, spec["schema"])), "") << header << ": " << value;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace anchoring::server

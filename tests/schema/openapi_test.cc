@@ -47,7 +47,9 @@ TEST_F(OpenApiTest, EveryResponseHasAnExampleThatMatchesItsSchema) {
         ASSERT_TRUE(media.contains("schema")) << where;
         ASSERT_TRUE(media.contains("example")) << where;
         EXPECT_EQ(JoinErrors(validator_.Validate(media["example"], media["schema"])), "") << where;
-        if (status != "200") EXPECT_EQ(media["example"]["error"]["code"], std::stoi(status)) << where;
+        if (status != "200") {
+          EXPECT_EQ(media["example"]["error"]["code"], std::stoi(status)) << where;
+        }
         ++checked;
       }
     }

@@ -142,7 +142,7 @@ class OpenApiConformanceTest : public ::testing::Test {
   }
 
   std::filesystem::path dir_;
-  FakeClock clock_{TimeFromSeconds(1'800'000'000.0)};
+  SystemClock clock_;  // health's uptime_s is against the system clock
   ServedEngine full_{"api_openapi_full"};
   ServedEngine empty_base_{"api_openapi_empty"};
   std::unique_ptr<Server> spent_;
@@ -210,7 +210,8 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     ASSERT_FALSE(body.is_discarded()) << r->body;
     EXPECT_EQ(testing::JoinErrors(validator_.Validate(body, response["content"]["application/json"]["schema"])), "")
         << body.dump();
-    for (const auto& [header, spec] : response.value("headers", json::object()).items()) {
+    const json headers = response.value("headers", json::object());  // kept: items() refers into it
+    for (const auto& [header, spec] : headers.items()) {
       std::string lower = header;
       for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
       ASSERT_TRUE(r->headers.count(lower)) << header;

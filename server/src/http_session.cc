@@ -53,6 +53,40 @@ void HttpSession::DoRead() {
   parser_->header_limit(kHeaderLimit);
   parser_->body_limit(state_->options.body_limit);
   stream_.expires_after(std::chrono::seconds(state_->options.read_timeout_s));
+  http::async_read_header(stream_, buffer_, *parser_,
+                          beast::bind_front_handler(&HttpSession::OnReadHeader, shared_from_this()));
+}
+
+void HttpSession::OnReadHeader(beast::error_code ec, std::size_t bytes) {
+  if (ec) return OnRead(ec, bytes);
+  const auto& header = parser_->get();
+  std::optional<ApiResponse> refused;
+  if (rate_limited_) {
+    if (const long retry_after = state_->rate_limiter->Take(client_, std::chrono::steady_clock::now())) {
+      refused = Router::ErrorResponse(
+          ResourceExhaustedError("too many requests from " + client_ + ": at most " +
+                                 Number(state_->options.rate_limit) + " a second (burst " +
+                                 Number(state_->options.rate_burst) + "); retry after " +
+                                 std::to_string(retry_after) + " s")
+              .WithDetail("retry_after_s", std::to_string(retry_after)),
+          state_->NextRequestId());
+      refused->headers.emplace_back("Retry-After", std::to_string(retry_after));
+    }
+  }
+  const auto method = header.method_string();
+  if (!refused && IsWriteMethod(std::string_view(method.data(), method.size()))) {
+    const auto authorization = header[http::field::authorization];
+    if (Status s = CheckBearer(std::string_view(authorization.data(), authorization.size()), state_->options.token);
+        !s.ok())
+      refused = Router::ErrorResponse(s, state_->NextRequestId());
+  }
+  if (refused) {
+    // The body, if any, stays unread: answer, then drain it and close.
+    const bool body_follows = !parser_->is_done();
+    drain_after_reply_ = body_follows;
+    LOG_DEBUG << refused->status << " for " << header.method_string() << " " << header.target() << " from " << client_;
+    return Reply(*refused, header.version(), header.keep_alive() && !body_follows);
+  }
   http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
 }
 
@@ -83,19 +117,6 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
                  11, false);
   }
   http::request<http::string_body> request = parser_->release();
-  if (rate_limited_) {
-    if (const long retry_after = state_->rate_limiter->Take(client_, std::chrono::steady_clock::now())) {
-      ApiResponse limited = Router::ErrorResponse(
-          ResourceExhaustedError("too many requests from " + client_ + ": at most " +
-                                 Number(state_->options.rate_limit) + " a second (burst " +
-                                 Number(state_->options.rate_burst) + "); retry after " +
-                                 std::to_string(retry_after) + " s")
-              .WithDetail("retry_after_s", std::to_string(retry_after)),
-          request_id);
-      limited.headers.emplace_back("Retry-After", std::to_string(retry_after));
-      return Reply(limited, request.version(), request.keep_alive());
-    }
-  }
   ApiRequest api;
   api.method = std::string(request.method_string());
   api.request_id = request_id;

@@ -1,6 +1,9 @@
-// One HTTP connection: read a request (header and body limits, read timeout),
-// take a token from its client's rate-limit bucket, route it, write the
-// response, and keep the connection alive if asked.
+// One HTTP connection: read a request's header (size limit, read timeout);
+// take a token from its client's rate-limit bucket and check a write's bearer
+// token before reading its body, so a client over its limit or without the
+// token cannot make the daemon read a body; read the body (size limit, the
+// same timeout); route it; write the response; keep the connection alive if
+// asked. (The router checks the token again: the rule is its, for every route.)
 // Lives in shared_ptrs held by its pending async operations (Beast style).
 #ifndef ANCHORING_SERVER_SRC_HTTP_SESSION_H_
 #define ANCHORING_SERVER_SRC_HTTP_SESSION_H_
@@ -23,6 +26,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
  private:
   void DoRead();
+  void OnReadHeader(boost::beast::error_code ec, std::size_t bytes);
   void OnRead(boost::beast::error_code ec, std::size_t bytes);
   void Reply(const ApiResponse& api, unsigned version, bool keep_alive);
   void OnWrite(bool close, boost::beast::error_code ec, std::size_t bytes);

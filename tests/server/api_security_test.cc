@@ -55,7 +55,8 @@ class SecurityApiTest : public ::testing::Test {
     ServerOptions options;
     options.token = kToken;
     options.read_timeout_s = 1;  // the slow-loris case waits for it
-    ASSERT_TRUE(served_.Start(std::make_unique<NoFrames>(), {}, clock_, options, AddTestRoutes).ok());
+    pipeline::EngineOptions engine_options;
+    ASSERT_TRUE(served_.Start(std::make_unique<NoFrames>(), engine_options, clock_, options, AddTestRoutes).ok());
   }
 
   client::Response Send(const std::string& method, const std::string& target, const std::string& body = "",
@@ -192,6 +193,30 @@ TEST_F(SecurityApiTest, TokenGuardsWritesOnlyAndComesFirst) {
   EXPECT_EQ(Send("GET", "/api/v1/openapi.json", "", {}, "").status, 200);
 }
 
+// The token is checked on the header, before the body: a write that announces
+// a body it never sends still gets its 401 at once (were the body read first,
+// the read would time out and the connection close without an answer).
+TEST_F(SecurityApiTest, TokenIsCheckedBeforeTheBodyIsRead) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(served_.port());
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  const std::string header =
+      "POST /api/v1/test/labels HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Content-Length: 500000\r\n\r\n";
+  ASSERT_EQ(::send(fd, header.data(), header.size(), MSG_NOSIGNAL), static_cast<ssize_t>(header.size()));
+  std::string answer;
+  char buf[4096];
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) answer.append(buf, n);  // until the server closes
+  ::close(fd);
+  EXPECT_EQ(answer.rfind("HTTP/1.1 401 Unauthorized\r\n", 0), 0u) << answer;
+  EXPECT_NE(answer.find("\"status\":\"UNAUTHENTICATED\""), std::string::npos) << answer;
+  ExpectStillServing();
+}
+
 TEST_F(SecurityApiTest, NonJsonContentTypeIs415) {
   ExpectError(Send("POST", "/api/v1/test/labels", "text=stir", {{"Content-Type", "application/x-www-form-urlencoded"}}),
               415, "INVALID_ARGUMENT", "the request body must be application/json, not application/x-www-form-urlencoded",
@@ -298,7 +323,9 @@ TEST_F(SecurityApiTest, NonLoopbackBindWithoutATokenRefusesToStart) {
   EXPECT_EQ(StartOn("0.0.0.0", kToken, served_.engine()), OkStatus());
   EXPECT_EQ(StartOn("127.0.0.2", "", served_.engine()), OkStatus());
   EXPECT_EQ(StartOn("0.0.0.0", "short", served_.engine()).details().at("field"), "token");
-  EXPECT_EQ(CheckServerOptions({.bind_address = "::ffff:127.0.0.1"}), OkStatus());
+  ServerOptions mapped;
+  mapped.bind_address = "::ffff:127.0.0.1";
+  EXPECT_EQ(CheckServerOptions(mapped), OkStatus());
   ExpectStillServing();
 }
 

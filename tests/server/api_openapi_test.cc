@@ -53,12 +53,25 @@ json ReadDocument() {
 // empty (503), or one whose rate limit is spent (429).
 enum class Served { kFull, kEmptyBase, kSpent };
 
+// One documented (method, path, status) and a real request that gets it.
+// Write cases send `body` as application/json (these servers have no token).
 struct Case {
+  Case(std::string path, std::string status, std::string target, Served served = Served::kFull,
+       std::string method = "GET", std::string body = "")
+      : path(std::move(path)), status(std::move(status)), target(std::move(target)), served(served),
+        method(std::move(method)), body(std::move(body)) {}
   std::string path;    // the documented path
   std::string status;  // the documented status
   std::string target;  // a real request that gets it
-  Served served = Served::kFull;
+  Served served;
+  std::string method;
+  std::string body;
 };
+
+std::string Lower(std::string text) {
+  for (char& c : text) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return text;
+}
 
 const std::vector<Case>& Cases() {
   static const std::vector<Case> kCases = {
@@ -134,11 +147,14 @@ class OpenApiConformanceTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  Result<client::Response> Request(Served served, const std::string& target) {
+  Result<client::Response> Request(Served served, const std::string& target, const std::string& method = "GET",
+                                   const std::string& body = "") {
     const std::uint16_t port = served == Served::kFull        ? full_.port()
                                : served == Served::kEmptyBase ? empty_base_.port()
                                                               : spent_->port();
-    return client::Client("127.0.0.1", port).Get(target);
+    client::Client client("127.0.0.1", port);
+    if (method == "GET") return client.Get(target);
+    return client.Request(method, target, body, {{"Content-Type", "application/json"}});
   }
 
   std::filesystem::path dir_;
@@ -166,7 +182,7 @@ TEST_F(OpenApiConformanceTest, RoutesAndDocumentAgree) {
   for (const auto& [path, item] : doc_["paths"].items())
     for (const auto& [method, operation] : item.items()) {
       std::string upper = method;
-      for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
       documented.emplace(upper, path);
     }
   for (const auto& route : routed)
@@ -176,21 +192,25 @@ TEST_F(OpenApiConformanceTest, RoutesAndDocumentAgree) {
   EXPECT_FALSE(routed.empty());
 }
 
-// Every documented (route, status) has a case below, and every case is documented.
+// Every documented (method, path, status) has a case, and every case is documented.
 TEST_F(OpenApiConformanceTest, EveryDocumentedStatusHasACase) {
-  std::set<std::pair<std::string, std::string>> documented, cased;
+  std::set<std::string> documented, cased;
   for (const auto& [path, item] : doc_["paths"].items())
-    for (const auto& [method, operation] : item.at("get").at("responses").items()) documented.emplace(path, method);
-  for (const Case& c : Cases()) cased.emplace(c.path, c.status);
-  for (const auto& [path, item] : doc_["paths"].items()) cased.emplace(path, "429");  // every route, below
-  for (const auto& d : documented) EXPECT_TRUE(cased.count(d)) << d.first << " " << d.second << " has no case";
-  for (const auto& c : cased) EXPECT_TRUE(documented.count(c)) << c.first << " " << c.second << " is not documented";
+    for (const auto& [method, operation] : item.items())
+      for (const auto& [status, response] : operation.at("responses").items())
+        documented.insert(method + " " + path + " " + status);
+  for (const Case& c : Cases()) cased.insert(Lower(c.method) + " " + c.path + " " + c.status);
+  for (const auto& [path, item] : doc_["paths"].items())
+    if (item.contains("get")) cased.insert("get " + path + " 429");  // every GET route, below
+  for (const auto& d : documented) EXPECT_TRUE(cased.count(d)) << d << " has no case";
+  for (const auto& c : cased) EXPECT_TRUE(documented.count(c)) << c << " is not documented";
 }
 
 // The real responses match the document: status, schema and headers.
 TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
   std::vector<Case> cases = Cases();
   for (const auto& [path, item] : doc_["paths"].items()) {
+    if (!item.contains("get")) continue;
     std::string target = path;  // fill the captures with values that route
     const std::vector<std::pair<std::string, std::string>> captures = {
         {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}};
@@ -199,10 +219,10 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     cases.push_back({path, "429", target, Served::kSpent});
   }
   for (const Case& c : cases) {
-    SCOPED_TRACE(c.target + " (" + c.status + ")");
-    const json& response = doc_["paths"][c.path]["get"]["responses"][c.status];
+    SCOPED_TRACE(c.method + " " + c.target + " (" + c.status + ")");
+    const json& response = doc_["paths"][c.path][Lower(c.method)]["responses"][c.status];
     ASSERT_TRUE(response.is_object()) << "not documented";
-    Result<client::Response> r = Request(c.served, c.target);
+    Result<client::Response> r = Request(c.served, c.target, c.method, c.body);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_EQ(std::to_string(r->status), c.status) << r->body;
     EXPECT_EQ(r->headers.at("content-type"), "application/json");
@@ -212,8 +232,7 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
         << body.dump();
     const json headers = response.value("headers", json::object());  // kept: items() refers into it
     for (const auto& [header, spec] : headers.items()) {
-      std::string lower = header;
-      for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      const std::string lower = Lower(header);
       ASSERT_TRUE(r->headers.count(lower)) << header;
       const std::string& value = r->headers.at(lower);
       const json typed = spec["schema"].value("type", "") == "integer" ? json(std::stol(value)) : json(value);

@@ -32,13 +32,20 @@ TEST_F(OpenApiTest, IsOpenApi31WithPathsAndSchemas) {
     EXPECT_NO_THROW(validator_.CheckSchema(schema)) << name;
 }
 
-// Every operation's every response: a JSON schema and an example that matches it.
+// Every operation's request body and every response: a JSON schema and an
+// example that matches it.
 TEST_F(OpenApiTest, EveryResponseHasAnExampleThatMatchesItsSchema) {
   int checked = 0;
   for (const auto& [path, item] : doc_["paths"].items()) {
     for (const auto& [method, operation] : item.items()) {
       for (const json& parameter : operation.value("parameters", json::array()))
         EXPECT_NO_THROW(validator_.CheckSchema(parameter["schema"])) << path << " " << parameter["name"];
+      if (operation.contains("requestBody")) {  // a write's body: a schema and a valid example
+        const json& media = operation["requestBody"]["content"]["application/json"];
+        ASSERT_TRUE(media.contains("schema") && media.contains("example")) << method << " " << path;
+        EXPECT_EQ(JoinErrors(validator_.Validate(media["example"], media["schema"])), "") << method << " " << path;
+        ++checked;
+      }
       ASSERT_TRUE(operation.contains("responses")) << path;
       for (const auto& [status, response] : operation["responses"].items()) {
         const std::string where = method + " " + path + " " + status;

@@ -25,6 +25,7 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
   router.AddWithHeaders("POST", "/api/v1/sentences", [&engine](const ApiRequest& r) { return PostSentence(r, engine); });
   router.Add("GET", "/api/v1/episodes", [&engine](const ApiRequest& r) { return ListEpisodes(r, engine); });
   router.Add("GET", "/api/v1/episodes/{episode_id}", [&engine](const ApiRequest& r) { return GetEpisode(r, engine); });
+  router.Add("GET", "/api/v1/openapi.json", [](const ApiRequest& r) { return GetOpenApi(r); });
 }
 
 }  // namespace anchoring::server

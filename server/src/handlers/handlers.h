@@ -48,6 +48,10 @@ Result<Reply> PostSentence(const ApiRequest& request, pipeline::Engine& engine);
 /// GET /api/v1/episodes (?action=, ?limit=) and /api/v1/episodes/{episode_id}
 Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::Engine& engine);
 Result<nlohmann::json> GetEpisode(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/openapi.json: the OpenAPI 3.1 document of this API.
+Result<nlohmann::json> GetOpenApi(const ApiRequest& request);
+/// schema/api/openapi.json's text, embedded at build time (generated openapi_document.cc).
+const std::string& OpenApiDocument();
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);

@@ -54,7 +54,7 @@ TEST_F(OpenApiTest, EveryResponseHasAnExampleThatMatchesItsSchema) {
         ASSERT_TRUE(media.contains("schema")) << where;
         ASSERT_TRUE(media.contains("example")) << where;
         EXPECT_EQ(JoinErrors(validator_.Validate(media["example"], media["schema"])), "") << where;
-        if (status != "200") {
+        if (status[0] != '2') {  // a failure (201 Created is a success)
           EXPECT_EQ(media["example"]["error"]["code"], std::stoi(status)) << where;
         }
         ++checked;

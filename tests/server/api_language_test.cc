@@ -264,8 +264,9 @@ TEST_F(LanguageApiTest, AskRejectsWhatItCannotReadAndBadBodies) {
             Error(400, "INVALID_ARGUMENT", "member 'question' must be a string, not number", {{"field", "question"}}));
   EXPECT_EQ(Post("/api/v1/ask", R"({"question": "where is the mug", "tone": "polite"})", 400),
             Error(400, "INVALID_ARGUMENT", "unknown member 'tone' (known: question)", {{"field", "tone"}}));
+  // A repeated member: the router's strict-JSON check answers before the handler's.
   EXPECT_EQ(Post("/api/v1/ask", R"({"question": "where is the mug", "question": "x"})", 400)["error"]["details"],
-            json({{"field", "question"}}));
+            json({{"field", "body"}}));
   EXPECT_EQ(Post("/api/v1/ask", R"({"question": "where is)", 400)["error"]["details"]["field"], "body");
   EXPECT_EQ(Post("/api/v1/ask", R"(["where is the mug"])", 400),
             Error(400, "INVALID_ARGUMENT", "the body must be a JSON object, not array", {{"field", "body"}}));

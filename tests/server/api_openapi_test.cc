@@ -106,6 +106,24 @@ const std::vector<Case>& Cases() {
       {"/api/v1/conceptnet/c/{language}/{term}", "503", "/api/v1/conceptnet/c/en/knife", Served::kEmptyBase},
       {"/api/v1/openapi.json", "200", "/api/v1/openapi.json"},
       {"/api/v1/openapi.json", "400", "/api/v1/openapi.json?format=yaml"},
+      {"/api/v1/query", "200", "/api/v1/query?action=stir"},
+      {"/api/v1/query", "400", "/api/v1/query"},
+      {"/api/v1/query", "422", "/api/v1/query?action=juggle"},
+      {"/api/v1/ask", "200", "/api/v1/ask", Served::kFull, "POST", R"({"question": "where is the bowl?"})"},
+      {"/api/v1/ask", "400", "/api/v1/ask", Served::kFull, "POST", R"({"question": "x", "tone": 1})"},
+      {"/api/v1/ask", "422", "/api/v1/ask", Served::kFull, "POST", R"({"question": "which anchor is being frobnicated?"})"},
+      // Before the episode cases: this one stores episode 1.
+      {"/api/v1/sentences", "201", "/api/v1/sentences", Served::kFull, "POST",
+       R"({"text": "put the whisk into the bowl", "from": 0, "to": 4000000000})"},
+      {"/api/v1/sentences", "400", "/api/v1/sentences", Served::kFull, "POST", R"({"text": "x", "from": 1})"},
+      {"/api/v1/sentences", "422", "/api/v1/sentences", Served::kFull, "POST",
+       R"({"text": "stir the zorblax", "from": 0, "to": 1})"},
+      {"/api/v1/episodes", "200", "/api/v1/episodes"},
+      {"/api/v1/episodes", "400", "/api/v1/episodes?limit=0"},
+      {"/api/v1/episodes", "422", "/api/v1/episodes?action=juggle"},
+      {"/api/v1/episodes/{episode_id}", "200", "/api/v1/episodes/1"},
+      {"/api/v1/episodes/{episode_id}", "400", "/api/v1/episodes/abc"},
+      {"/api/v1/episodes/{episode_id}", "404", "/api/v1/episodes/99"},
   };
   return kCases;
 }
@@ -213,7 +231,7 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     if (!item.contains("get")) continue;
     std::string target = path;  // fill the captures with values that route
     const std::vector<std::pair<std::string, std::string>> captures = {
-        {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}};
+        {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}, {"{episode_id}", "1"}};
     for (const auto& [name, value] : captures)
       if (const auto at = target.find(name); at != std::string::npos) target.replace(at, name.size(), value);
     cases.push_back({path, "429", target, Served::kSpent});

@@ -65,9 +65,6 @@ class ServedEngine {
     return *r;
   }
 
-  /// The served engine, for what the API does not show (EpisodeTrajectories).
-  pipeline::Engine& engine() { return *engine_; }
-
   /// GET, expecting `want_status`; an empty response when the request failed.
   client::Response Get(const std::string& target, int want_status = 200) {
     Result<client::Response> r = client_->Get(target);

@@ -28,7 +28,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${openapi_json}"
 
 anchoring_add_library(server
   SRCS    src/server.cc src/listener.cc src/http_session.cc src/router.cc src/errors.cc src/json_codec.cc src/security.cc
-          src/routes.cc src/handlers/health.cc src/handlers/anchors.cc src/handlers/actions.cc src/handlers/affordances.cc
+          src/routes.cc src/handlers/health.cc src/handlers/models.cc src/handlers/anchors.cc src/handlers/actions.cc src/handlers/affordances.cc
           src/handlers/query.cc src/handlers/episodes.cc src/handlers/openapi.cc ${openapi_cc}
   PUBLIC  anchoring::pipeline
   PRIVATE Boost::headers nlohmann_json::nlohmann_json)

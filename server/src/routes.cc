@@ -25,6 +25,10 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
   router.AddWithHeaders("POST", "/api/v1/sentences", [&engine](const ApiRequest& r) { return PostSentence(r, engine); });
   router.Add("GET", "/api/v1/episodes", [&engine](const ApiRequest& r) { return ListEpisodes(r, engine); });
   router.Add("GET", "/api/v1/episodes/{episode_id}", [&engine](const ApiRequest& r) { return GetEpisode(r, engine); });
+  router.AddWithHeaders("POST", "/api/v1/models/train", [&engine](const ApiRequest& r) { return StartTraining(r, engine); });
+  router.Add("GET", "/api/v1/models", [&engine](const ApiRequest& r) { return ListModels(r, engine); });
+  router.Add("GET", "/api/v1/jobs", [&engine](const ApiRequest& r) { return ListJobs(r, engine); });
+  router.Add("GET", "/api/v1/jobs/{job_id}", [&engine](const ApiRequest& r) { return GetJob(r, engine); });
   router.Add("GET", "/api/v1/openapi.json", [](const ApiRequest& r) { return GetOpenApi(r); });
 }
 

@@ -124,6 +124,18 @@ const std::vector<Case>& Cases() {
       {"/api/v1/episodes/{episode_id}", "200", "/api/v1/episodes/1"},
       {"/api/v1/episodes/{episode_id}", "400", "/api/v1/episodes/abc"},
       {"/api/v1/episodes/{episode_id}", "404", "/api/v1/episodes/99"},
+      // After the sentence above, the full engine has one labelled episode to
+      // train on; the second request comes while the first job runs.
+      {"/api/v1/models/train", "400", "/api/v1/models/train", Served::kFull, "POST", R"({"kind": "svm"})"},
+      {"/api/v1/models/train", "202", "/api/v1/models/train", Served::kFull, "POST", R"({"builtin_data": false})"},
+      {"/api/v1/models/train", "409", "/api/v1/models/train", Served::kFull, "POST", R"({"builtin_data": false})"},
+      {"/api/v1/models", "200", "/api/v1/models"},
+      {"/api/v1/models", "400", "/api/v1/models?x=1"},
+      {"/api/v1/jobs", "200", "/api/v1/jobs"},
+      {"/api/v1/jobs", "400", "/api/v1/jobs?x=1"},
+      {"/api/v1/jobs/{job_id}", "200", "/api/v1/jobs/1"},
+      {"/api/v1/jobs/{job_id}", "400", "/api/v1/jobs/abc"},
+      {"/api/v1/jobs/{job_id}", "404", "/api/v1/jobs/99"},
   };
   return kCases;
 }
@@ -143,10 +155,12 @@ class OpenApiConformanceTest : public ::testing::Test {
     options.playback = {*sensor::Rate::Parse("max"), false};
     options.db_path = options.conceptnet_db = full_.db();
     options.conceptnet_offline = true;
+    options.models_dir = (dir_ / "models").string();
     ASSERT_TRUE(full_.Start(std::make_unique<ScriptedDetections>(), options, clock_).ok());
 
     pipeline::EngineOptions empty = options;
     empty.db_path = empty.conceptnet_db = empty_base_.db();
+    empty.models_dir.clear();
     ASSERT_TRUE(empty_base_.Start(std::make_unique<ScriptedDetections>(), empty, clock_).ok());
 
     // A second server on the full engine whose one token per client is gone
@@ -231,7 +245,7 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     if (!item.contains("get")) continue;
     std::string target = path;  // fill the captures with values that route
     const std::vector<std::pair<std::string, std::string>> captures = {
-        {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}, {"{episode_id}", "1"}};
+        {"{anchor_id}", "bowl-1"}, {"{language}", "en"}, {"{term}", "knife"}, {"{episode_id}", "1"}, {"{job_id}", "1"}};
     for (const auto& [name, value] : captures)
       if (const auto at = target.find(name); at != std::string::npos) target.replace(at, name.size(), value);
     cases.push_back({path, "429", target, Served::kSpent});

@@ -196,6 +196,21 @@ Result<TrainingData> Engine::GatherTrainingData(const TrainRequest& request, std
 
 Result<JobInfo> Engine::StartTraining(const TrainRequest& request) {
   if (!training_) return FailedPreconditionError("this daemon trains no models: it was started without a models folder");
+  ANCHORING_RETURN_IF_ERROR(TrainingJobs::Validate(request));
+  // Nothing to train on is said at once, not by a job that fails.
+  const bool builtin = request.builtin_data && !options_.builtin_dataset.empty() &&
+                       std::filesystem::exists(options_.builtin_dataset);
+  bool labelled = false;
+  if (request.labelled && store_) {
+    ANCHORING_ASSIGN_OR_RETURN(std::vector<history::EpisodeRecord> one, store_->Episodes({std::nullopt, 1}));
+    labelled = !one.empty();
+  }
+  if (!builtin && !labelled)
+    return FailedPreconditionError(
+               "there is nothing to train on: no labelled episode (POST /api/v1/sentences)" +
+               std::string(request.builtin_data ? " and the built-in data set is not cached (anchord models)"
+                                                : " and builtin_data is false"))
+        .WithDetail("field", request.labelled ? "labelled" : "builtin_data");
   return training_->Start(request);
 }
 

@@ -59,7 +59,7 @@ TrainingJobs::~TrainingJobs() {
   if (worker_.joinable()) worker_.join();
 }
 
-Result<JobInfo> TrainingJobs::Start(TrainRequest request) {
+Status TrainingJobs::Validate(const TrainRequest& request) {
   if (Result<std::unique_ptr<learning::ActionModel>> probe = learning::MakeModel(request.kind); !probe.ok())
     return InvalidArgumentError("unknown model kind '" + request.kind + "'; use lstm, hmm or crbm")
         .WithDetail("field", "kind");
@@ -69,10 +69,15 @@ Result<JobInfo> TrainingJobs::Start(TrainRequest request) {
   if (!request.builtin_data && !request.labelled)
     return InvalidArgumentError("builtin_data and labelled are both false: there would be nothing to train on")
         .WithDetail("field", "labelled");
+  return OkStatus();
+}
+
+Result<JobInfo> TrainingJobs::Start(TrainRequest request) {
+  ANCHORING_RETURN_IF_ERROR(Validate(request));
   std::lock_guard lock(mutex_);
   for (const auto& [id, job] : jobs_)
     if (job.state == JobState::kQueued || job.state == JobState::kRunning)
-      return FailedPreconditionError("training job " + std::to_string(id) + " is " + JobStateName(job.state) +
+      return AbortedError("training job " + std::to_string(id) + " is " + JobStateName(job.state) +
                                      "; one job runs at a time")
           .WithDetail("job_id", std::to_string(id));
   JobInfo job;

@@ -45,6 +45,15 @@ Result<nlohmann::json> GetQuery(const ApiRequest& request, const pipeline::Engin
 Result<nlohmann::json> PostAsk(const ApiRequest& request, const pipeline::Engine& engine);
 /// POST /api/v1/sentences {"text", "from", "to"}: 201 with the stored episode
 Result<Reply> PostSentence(const ApiRequest& request, pipeline::Engine& engine);
+
+/// POST /api/v1/models/train {"kind", "signals", "builtin_data", "labelled", "activate", "max_epochs"}
+/// (all optional): 202 with the job and a Location header; 409 while a job runs.
+Result<Reply> StartTraining(const ApiRequest& request, pipeline::Engine& engine);
+/// GET /api/v1/models: the model recognising now ("active") and the model files.
+Result<nlohmann::json> ListModels(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /api/v1/jobs and /api/v1/jobs/{job_id}: training jobs with their progress.
+Result<nlohmann::json> ListJobs(const ApiRequest& request, const pipeline::Engine& engine);
+Result<nlohmann::json> GetJob(const ApiRequest& request, const pipeline::Engine& engine);
 /// GET /api/v1/episodes (?action=, ?limit=) and /api/v1/episodes/{episode_id}
 Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::Engine& engine);
 Result<nlohmann::json> GetEpisode(const ApiRequest& request, const pipeline::Engine& engine);

@@ -119,7 +119,7 @@ TEST_F(TrainingJobsTest, RefusesASecondJobWhileOneRuns) {
   EXPECT_EQ(jobs.Find(1)->state, JobState::kRunning);
   Result<JobInfo> second = jobs.Start(request);
   ASSERT_FALSE(second.ok());
-  EXPECT_EQ(second.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(second.status().code(), StatusCode::kAborted);
   EXPECT_EQ(second.status().message(), "training job 1 is running; one job runs at a time");
   release = true;
   Result<JobInfo> done = jobs.Wait(1, std::chrono::seconds(120));

@@ -230,7 +230,7 @@ class Engine {
   // Training (training_jobs.h): a job fits a model on the labelled episodes
   // and, when asked, the built-in data set, saves it in models_dir, and (when
   // request.activate) the recogniser continues with it (its live pairs start
-  // again). kFailedPrecondition without models_dir or while a job runs.
+  // again). kFailedPrecondition without models_dir; kAborted while a job runs.
   Result<JobInfo> StartTraining(const TrainRequest& request);
   Result<JobInfo> Job(std::uint64_t id) const;
   std::vector<JobInfo> Jobs() const;

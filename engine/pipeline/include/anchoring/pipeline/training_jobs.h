@@ -9,7 +9,7 @@
 // recognises with it, when the request says activate).
 //
 // One job runs at a time, on the one worker thread this class owns; Start()
-// while one runs answers kFailedPrecondition naming it (HTTP 409), so a robot
+// while one runs answers kAborted naming it (HTTP 409), so a robot
 // never fits two models on its two cores. Progress is the fit's epochs over
 // its epoch budget, and the step says what is being done.
 // Threads: every method is thread-safe; the destructor cancels the running
@@ -101,9 +101,11 @@ class TrainingJobs {
   TrainingJobs& operator=(const TrainingJobs&) = delete;
 
   /// Queues a job and returns it. kInvalidArgument (field "kind") for an
-  /// unknown model kind; kFailedPrecondition while another job is queued or
-  /// running.
+  /// unknown model kind; kAborted (a conflict, HTTP 409) while another job is
+  /// queued or running.
   Result<JobInfo> Start(TrainRequest request);
+  /// Start()'s checks of the request alone (kind, max_epochs, some data asked for).
+  static Status Validate(const TrainRequest& request);
   /// kNotFound for an id never given.
   Result<JobInfo> Find(std::uint64_t id) const;
   /// Every job, oldest first.

@@ -1,8 +1,10 @@
 #include "http_session.h"
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
 
 #include "anchoring/core/log.h"
+#include "websocket_session.h"
 
 namespace anchoring::server {
 
@@ -44,6 +46,8 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
   if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::operation_aborted ||
       ec == net::error::connection_reset || ec == net::error::eof)
     return DoClose();
+  read_done_ = std::chrono::steady_clock::now();
+  route_.clear();
   const std::string request_id = state_->NextRequestId();
   if (ec == http::error::body_limit) {
     drain_after_reply_ = true;
@@ -70,6 +74,13 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
   api.request_id = request_id;
   api.body = std::move(request.body());
   Status parsed = ParseTarget(std::string_view(request.target().data(), request.target().size()), api.path, api.query);
+  if (parsed.ok() && api.path == kStreamPath && beast::websocket::is_upgrade(request)) {
+    // The stream: the socket moves to a WebSocketSession, this session ends.
+    state_->metrics.RecordRequest(kStreamPath, 101,
+                                  std::chrono::duration<double>(std::chrono::steady_clock::now() - read_done_).count());
+    std::make_shared<WebSocketSession>(stream_.release_socket(), state_)->Run(std::move(request));
+    return;
+  }
   const ApiResponse response = parsed.ok() ? state_->router.Dispatch(std::move(api))
                                            : Router::ErrorResponse(parsed, request_id);
   LOG_DEBUG << request_id << " " << request.method_string() << " " << request.target() << " -> " << response.status;
@@ -87,11 +98,15 @@ void HttpSession::Reply(const ApiResponse& api, unsigned version, bool keep_aliv
   response_.body() = api.body;
   response_.keep_alive(keep_alive);
   response_.prepare_payload();
+  route_ = api.route;
+  status_ = api.status;
   http::async_write(stream_, response_,
                     beast::bind_front_handler(&HttpSession::OnWrite, shared_from_this(), !keep_alive));
 }
 
 void HttpSession::OnWrite(bool close, beast::error_code ec, std::size_t) {
+  state_->metrics.RecordRequest(route_, status_,
+                                std::chrono::duration<double>(std::chrono::steady_clock::now() - read_done_).count());
   if (!ec && close && drain_after_reply_) return DoDrain();
   if (ec || close) return DoClose();
   DoRead();

@@ -38,6 +38,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<SharedState> state_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   boost::beast::http::response<boost::beast::http::string_body> response_;
+  // For the metrics: the answered request's route and status, and when its read ended.
+  std::string route_;
+  int status_ = 0;
+  std::chrono::steady_clock::time_point read_done_;
   bool drain_after_reply_ = false;
   std::size_t drained_ = 0;
   std::array<char, 16384> drain_buffer_;

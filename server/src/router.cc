@@ -87,7 +87,8 @@ void Router::Add(std::string method, std::string pattern, Handler handler) {
 }
 
 void Router::AddWithHeaders(std::string method, std::string pattern, ReplyHandler handler) {
-  routes_.push_back({std::move(method), SplitPath(pattern), std::move(handler)});
+  std::vector<std::string> segments = SplitPath(pattern);
+  routes_.push_back({std::move(method), std::move(segments), std::move(pattern), std::move(handler)});
 }
 
 bool Router::Match(const Route& route, const std::vector<std::string>& segments,
@@ -121,26 +122,40 @@ ApiResponse Router::ErrorResponse(const Status& status, const std::string& reque
 ApiResponse Router::Dispatch(ApiRequest request) const {
   const std::vector<std::string> segments = SplitPath(request.path);
   std::string allow;
+  std::string matched_pattern;  // of a route with another method, for the 405's metrics
   for (const Route& route : routes_) {
     std::map<std::string, std::string> params;
     if (!Match(route, segments, &params)) continue;
     if (route.method != request.method) {
+      matched_pattern = route.pattern;
       if (allow.find(route.method) == std::string::npos) allow += (allow.empty() ? "" : ", ") + route.method;
       continue;
     }
     request.params = std::move(params);
     try {
       Result<Reply> result = route.handler(request);
-      if (!result.ok()) return ErrorResponse(result.status(), request.request_id);
+      if (!result.ok()) {
+        ApiResponse error = ErrorResponse(result.status(), request.request_id);
+        error.route = route.pattern;
+        return error;
+      }
       ApiResponse response;
-      response.body = result->body.dump();
+      response.route = route.pattern;
+      if (result->text) {
+        response.body = std::move(*result->text);
+        response.content_type = result->content_type;
+      } else {
+        response.body = result->body.dump();
+      }
       response.headers = std::move(result->headers);
       return response;
     } catch (const std::exception& e) {
       LOG_ERROR << "request " << request.request_id << " " << request.method << " " << request.path
                 << " threw: " << e.what();
-      return ErrorResponse(InternalError("internal error; see the daemon log for request " + request.request_id),
-                           request.request_id);
+      ApiResponse error = ErrorResponse(
+          InternalError("internal error; see the daemon log for request " + request.request_id), request.request_id);
+      error.route = route.pattern;
+      return error;
     }
   }
   if (!allow.empty()) {
@@ -148,6 +163,7 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
     response.status = 405;
     response.body = MethodNotAllowedJson(request.method, request.path, allow, request.request_id).dump();
     response.headers.emplace_back("Allow", allow);
+    response.route = matched_pattern;
     return response;
   }
   return ErrorResponse(NotFoundError("no route for " + request.path).WithDetail("path", request.path),

@@ -11,6 +11,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -34,6 +35,7 @@ struct ApiResponse {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  std::string route;  // the matched route's pattern, for the metrics; "" when none matched
 };
 
 using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
@@ -43,6 +45,10 @@ using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
 struct Reply {
   nlohmann::json body;
   std::vector<std::pair<std::string, std::string>> headers;
+  /// When set, sent as the body instead of `body`, with `content_type`
+  /// (GET /metrics' text format).
+  std::optional<std::string> text;
+  std::string content_type;
 };
 using ReplyHandler = std::function<Result<Reply>(const ApiRequest&)>;
 
@@ -68,6 +74,7 @@ class Router {
   struct Route {
     std::string method;
     std::vector<std::string> segments;  // "{name}" marks a capture
+    std::string pattern;
     ReplyHandler handler;
   };
   static bool Match(const Route& route, const std::vector<std::string>& segments,

@@ -22,4 +22,10 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
                         [&engine](const ApiRequest& r) { return ConceptNetNode(r, engine); });
 }
 
+void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics) {
+  router.AddWithHeaders("GET", "/metrics",
+                        [&engine, &metrics](const ApiRequest& r) { return GetMetrics(r, engine, metrics); });
+  router.Add("GET", "/api/v1/stream", [](const ApiRequest& r) { return GetStreamWithoutUpgrade(r); });
+}
+
 }  // namespace anchoring::server

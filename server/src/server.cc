@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "anchoring/core/log.h"
+#include "event_hub.h"
 #include "handlers/handlers.h"
 #include "listener.h"
 
@@ -44,9 +45,12 @@ Status Server::Start() {
   state_->shared->options = state_->options;
   state_->shared->id_seed = std::random_device{}();
   AddRoutes(state_->shared->router, state_->engine, state_->options);
+  AddServiceRoutes(state_->shared->router, state_->engine, state_->shared->metrics);
+  state_->shared->hub = std::make_shared<EventHub>(state_->ioc, state_->engine, state_->shared->metrics);
   state_->listener = std::make_shared<Listener>(state_->ioc, state_->shared);
   ANCHORING_RETURN_IF_ERROR(state_->listener->Bind({address, state_->options.port}));
   state_->listener->Run();
+  state_->shared->hub->Start();
   for (int i = 0; i < state_->options.threads; ++i) state_->threads.emplace_back([this] { state_->ioc.run(); });
   LOG_INFO << "serving http://" << state_->options.bind_address << ":" << port() << "/";
   return OkStatus();
@@ -56,6 +60,12 @@ void Server::Stop() {
   std::lock_guard lock(state_->mutex);
   if (state_->threads.empty()) return;
   state_->listener->Close();
+  // Stream clients get a 1001 close; wait a little for them to take it
+  // (a stalled one cannot, and is cut when the io_context stops).
+  state_->shared->hub->Stop();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+  while (state_->shared->hub->clients() > 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   state_->ioc.stop();
   for (std::thread& t : state_->threads) t.join();
   state_->threads.clear();

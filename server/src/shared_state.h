@@ -1,5 +1,6 @@
-// What every session shares: the routes, the options and the request counter.
-// Immutable after Server::Start() but for the atomic counter; thread-safe.
+// What every session shares: the routes, the options, the request counter,
+// the metrics and the stream's EventHub. Immutable after Server::Start() but
+// for the atomic counter and the metrics (thread-safe themselves).
 #ifndef ANCHORING_SERVER_SRC_SHARED_STATE_H_
 #define ANCHORING_SERVER_SRC_SHARED_STATE_H_
 
@@ -7,16 +8,23 @@
 #include <cstdint>
 #include <string>
 
+#include <memory>
+
 #include "anchoring/server/server.h"
+#include "metrics.h"
 #include "router.h"
 
 namespace anchoring::server {
+
+class EventHub;
 
 struct SharedState {
   ServerOptions options;
   Router router;
   std::uint64_t id_seed = 0;
   std::atomic<std::uint64_t> requests{0};
+  Metrics metrics;
+  std::shared_ptr<EventHub> hub;  // the stream's fan-out
 
   /// A fresh 8-hex-digit request id, for the error body and the log.
   std::string NextRequestId();

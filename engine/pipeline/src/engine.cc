@@ -1,5 +1,6 @@
 #include "anchoring/pipeline/engine.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <tuple>
 
@@ -311,6 +312,34 @@ void Engine::Run(std::stop_token stop) {
     for (anchors::AnchorEvent& e : RecognizeActions(percepts, *snapshot)) delta.events.push_back(std::move(e));
     std::vector<anchors::AnchorDelta> repairs = RepairAnchors(percepts);
     if (!repairs.empty()) snapshot = anchorer_.snapshot();
+    // Copied for the subscribers before the store takes the deltas.
+    EngineEvent published;
+    bool publish = false;
+    {
+      std::lock_guard lock(listeners_mutex_);
+      publish = !listeners_.empty();
+    }
+    if (publish) {
+      published.stamp = percepts.stamp;
+      published.events = delta.events;
+      auto removed = [&](const anchors::AnchorDelta& d) {
+        for (const anchors::AnchorEvent& e : d.events)
+          if (e.kind == anchors::EventKind::kDelete || e.kind == anchors::EventKind::kMerge)
+            for (const anchors::Anchor& a : d.changed)
+              if (a.anchor_id == e.anchor_id) published.removed.push_back(a);
+      };
+      removed(delta);
+      for (const anchors::AnchorDelta& d : repairs) {
+        published.events.insert(published.events.end(), d.events.begin(), d.events.end());
+        removed(d);
+      }
+      // Recognition's events were appended to delta's after anchoring's; keep
+      // them last, after the repairs.
+      std::stable_partition(published.events.begin(), published.events.end(),
+                            [](const anchors::AnchorEvent& e) { return e.kind != anchors::EventKind::kAction; });
+      published.anchors = snapshot;
+      published.actions = actions();
+    }
     if (store_) {
       store_->Append(std::move(delta));
       for (anchors::AnchorDelta& d : repairs) store_->Append(std::move(d));
@@ -319,7 +348,7 @@ void Engine::Run(std::stop_token stop) {
       std::lock_guard lock(snapshot_mutex_);
       snapshot_ = snapshot;
     }
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     status_.percepts = percepts.percepts.size();
     status_.anchors = snapshot->anchors.size();
     status_.live_actions = actions()->live.size();
@@ -333,7 +362,38 @@ void Engine::Run(std::stop_token stop) {
     arrivals_.push_back(now);
     while (!arrivals_.empty() && now - arrivals_.front() > kRateWindow) arrivals_.pop_front();
     changed_.notify_all();
+    if (publish) {
+      published.frame = status_.frames_received;
+      published.perception_ms = status_.perception_ms;
+      published.anchoring_ms = status_.anchoring_ms;
+      lock.unlock();
+      Publish(std::move(published));
+    }
   }
+}
+
+void Engine::Publish(EngineEvent event) {
+  std::lock_guard lock(listeners_mutex_);
+  for (const auto& [id, listener] : listeners_) {
+    try {
+      listener(event);
+    } catch (const std::exception& e) {
+      LOG_ERROR << "engine listener " << id << " threw: " << e.what();
+    }
+  }
+}
+
+std::uint64_t Engine::Subscribe(EngineListener listener) {
+  ANCHORING_THROW_UNLESS(listener != nullptr, "null listener");
+  std::lock_guard lock(listeners_mutex_);
+  const std::uint64_t id = next_listener_++;
+  listeners_.emplace(id, std::move(listener));
+  return id;
+}
+
+void Engine::Unsubscribe(std::uint64_t id) {
+  std::lock_guard lock(listeners_mutex_);
+  listeners_.erase(id);
 }
 
 double Engine::FrameRateLocked() const {

@@ -104,6 +104,8 @@ const std::vector<Bench>& Benches() {
       {"learning", "fit times of the three action models on a data set (--data), and online inference", &RunLearningBench},
       {"conceptnet", "affordance answer latency with ConceptNet upstream offline, down and slow (--data: offline base)",
        &RunConceptNetBench},
+      {"api", "GET /api/v1/anchors under keep-alive load, and 50 stream clients + 1 stalled, sim at full rate",
+       &RunApiBench},
   };
   return kBenches;
 }
@@ -113,9 +115,13 @@ const std::vector<Bench>& Benches() {
 po::options_description BenchFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history, learning, conceptnet")
+      ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history, learning, conceptnet, api")
       ("frames", po::value<int>()->default_value(300), "frames to measure")
       ("objects", po::value<int>()->default_value(6), "sim: objects on the table, besides the hand and arm")
+      ("seconds", po::value<double>()->default_value(10), "api: seconds of each load")
+      ("connections", po::value<int>()->default_value(4), "api: keep-alive HTTP connections")
+      ("clients", po::value<int>()->default_value(50), "api: WebSocket stream clients (besides the stalled one)")
+      ("http-threads", po::value<int>()->default_value(1), "api: the server's threads")
       ("data", po::value<std::string>(), "learning: the data set (anchord dataset build); conceptnet: the offline base to import");
   return d;
 }

@@ -15,7 +15,7 @@ const std::vector<Command>& Commands() {
       {"serve", "run the daemon: frames -> percepts -> anchors, with the HTTP API", &ServeFlags, &RunServe},
       {"simulate", "record one simulated scenario as PCD frames plus its ground truth", &SimulateFlags,
        &RunSimulate},
-      {"bench", "measure one part of anchord and print a JSON line: bench sim, perception, history, learning, conceptnet", &BenchFlags, &RunBench, "what"},
+      {"bench", "measure one part of anchord and print a JSON line: bench sim, perception, history, learning, conceptnet, api", &BenchFlags, &RunBench, "what"},
       {"segment", "segment one organized .pcd cloud: the table, the objects, each stage's ms", &SegmentFlags, &RunSegment,
        "file"},
       {"evaluate", "score anchoring against the simulator's ground truth: evaluate anchoring (IDF1, ID switches)",

@@ -58,6 +58,7 @@ int RunPerceptionBench(const po::variables_map& flags);
 int RunHistoryBench(const po::variables_map& flags);
 int RunLearningBench(const po::variables_map& flags);
 int RunConceptNetBench(const po::variables_map& flags);
+int RunApiBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);

@@ -7,6 +7,7 @@
 
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/server/server.h"
+#include "metrics.h"
 #include "router.h"
 
 namespace anchoring::server {
@@ -39,8 +40,17 @@ Result<Reply> ConceptNetRelatedness(const ApiRequest& request, const pipeline::E
 /// GET /api/v1/conceptnet/uri?language=en&text=Wooden Spoon -> {"@id": "/c/en/wooden_spoon"}
 Result<Reply> ConceptNetUri(const ApiRequest& request, const pipeline::Engine& engine);
 
+/// GET /metrics: Prometheus text format 0.0.4 (engine status + server counters).
+Result<Reply> GetMetrics(const ApiRequest& request, const pipeline::Engine& engine, const Metrics& metrics);
+/// The page itself, a pure function of the two.
+std::string MetricsText(const pipeline::EngineStatus& status, const MetricsSnapshot& metrics);
+/// GET /api/v1/stream without an upgrade: 400 FAILED_PRECONDITION naming the Upgrade header.
+Result<nlohmann::json> GetStreamWithoutUpgrade(const ApiRequest& request);
+
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
+/// Registers /metrics and the stream's plain-HTTP answer (they need the server's metrics).
+void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics);
 
 }  // namespace anchoring::server
 

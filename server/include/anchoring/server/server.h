@@ -1,4 +1,4 @@
-// Server: anchord's HTTP API (and, later, its WebSocket stream) on Boost.Beast.
+// Server: anchord's HTTP API and its WebSocket stream on Boost.Beast.
 //
 // Shaped like Beast's chat-multi example: a Listener accepts connections and
 // starts one HttpSession each; sessions route requests to handlers, which are
@@ -25,6 +25,14 @@ struct ServerOptions {
   int threads = 1;
   std::size_t body_limit = 1 << 20;        // bytes; larger bodies get 413
   int read_timeout_s = 10;                 // headers and body must arrive within this
+  /// The WebSocket stream's bound per client, in messages (websocket_session.h:
+  /// a slow client's queue is thinned first, and the client dropped only
+  /// when the bound is still passed).
+  std::size_t stream_queue_limit = 256;
+  /// SO_SNDBUF of stream sockets in bytes; 0 keeps the kernel's (auto-tuned,
+  /// up to megabytes). Tests make it small so that a stalled client's
+  /// backlog reaches the queue at once.
+  int stream_send_buffer = 0;
   std::string version = "0.0.0";
 };
 

@@ -138,6 +138,28 @@ struct EngineStatus {
   std::size_t live_actions = 0;
 };
 
+/// One frame's outcome, handed to subscribers (Engine::Subscribe) on the
+/// pipeline thread after the frame is done: its anchor events (anchoring's,
+/// the feedback's merges and relabels, and recognition's kAction ones, in
+/// that order), the anchor space and the action recognition after it.
+struct EngineEvent {
+  std::uint64_t frame = 0;  // frames_received after this frame (1 for the first)
+  Time stamp{};             // the frame's stamp
+  std::vector<anchors::AnchorEvent> events;
+  std::shared_ptr<const anchors::AnchorSet> anchors;
+  std::shared_ptr<const ActionsSnapshot> actions;
+  /// Anchors this frame removed (deleted, or merged into another), as they
+  /// were when removed: they are no longer in `anchors`.
+  std::vector<anchors::Anchor> removed;
+  double perception_ms = 0.0;
+  double anchoring_ms = 0.0;
+};
+
+/// Called on the pipeline thread once per frame. It must return quickly and
+/// never block (copy what it needs and hand it to another thread); it must
+/// not call Subscribe or Unsubscribe.
+using EngineListener = std::function<void(const EngineEvent&)>;
+
 class Engine {
  public:
   /// Opens the source and the history (restoring the anchors it recorded).
@@ -194,6 +216,15 @@ class Engine {
   /// The service's counters; nullopt without a database.
   std::optional<affordance::ConceptNetHealth> ConceptNetHealth() const;
 
+  // Subscriptions (the server's WebSocket stream); thread-safe.
+
+  /// Adds a listener for every frame from the next one on; returns its id
+  /// for Unsubscribe. The engine knows nothing of who listens.
+  std::uint64_t Subscribe(EngineListener listener);
+  /// Removes a listener. When it returns, the listener is not running and
+  /// will not be called again. Unknown ids are ignored.
+  void Unsubscribe(std::uint64_t id);
+
  private:
   Engine(std::unique_ptr<sensor::FrameSource> source, EngineOptions options, Clock& clock,
          std::unique_ptr<history::Store> store);
@@ -243,6 +274,12 @@ class Engine {
   };
   std::map<std::pair<std::string, std::string>, KnownAffordance> affords_;
   std::optional<double> CategoryAffords(const std::string& anchor_id, const std::string& action);
+  // Held while the pipeline thread calls the listeners, so that Unsubscribe
+  // waits for a call in progress (listeners are quick by contract).
+  std::mutex listeners_mutex_;
+  std::map<std::uint64_t, EngineListener> listeners_;
+  std::uint64_t next_listener_ = 1;
+  void Publish(EngineEvent event);
   std::jthread pipeline_thread_;
   std::jthread stats_thread_;
   std::jthread model_thread_;

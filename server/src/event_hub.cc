@@ -1,0 +1,114 @@
+#include "event_hub.h"
+
+#include <boost/asio/post.hpp>
+
+#include "websocket_session.h"
+
+namespace anchoring::server {
+
+namespace net = boost::asio;
+
+EventHub::EventHub(net::io_context& ioc, pipeline::Engine& engine, Metrics& metrics)
+    : strand_(net::make_strand(ioc)),
+      engine_(engine),
+      metrics_(metrics),
+      stats_timer_(strand_),
+      latest_frame_(engine.status().frames_received),
+      latest_anchors_(engine.anchors()),
+      latest_actions_(engine.actions()) {}
+
+void EventHub::Start() {
+  // The listener holds a weak pointer: a frame posted while the server
+  // stops finds no hub and is dropped.
+  std::weak_ptr<EventHub> weak = weak_from_this();
+  listener_ = engine_.Subscribe([weak, strand = strand_](const pipeline::EngineEvent& event) {
+    auto copy = std::make_shared<const pipeline::EngineEvent>(event);
+    net::post(strand, [weak, copy = std::move(copy)] {
+      if (auto self = weak.lock()) self->OnFrame(copy);
+    });
+  });
+  net::post(strand_, [self = shared_from_this()] { self->DoStats(); });
+}
+
+void EventHub::Stop() {
+  if (listener_ != 0) {
+    engine_.Unsubscribe(listener_);
+    listener_ = 0;
+  }
+  std::vector<std::shared_ptr<WebSocketSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    stopped_ = true;
+    for (const auto& [key, weak] : sessions_)
+      if (auto s = weak.lock()) sessions.push_back(std::move(s));
+  }
+  net::post(strand_, [self = shared_from_this()] { self->stats_timer_.cancel(); });
+  for (const auto& s : sessions) s->Close();
+}
+
+StreamMessagePtr EventHub::Join(const std::shared_ptr<WebSocketSession>& session) {
+  std::lock_guard lock(mutex_);
+  if (stopped_) return nullptr;
+  sessions_[session.get()] = session;
+  return SnapshotMessage(latest_frame_, *latest_anchors_, *latest_actions_);
+}
+
+void EventHub::Leave(const WebSocketSession* session) {
+  std::lock_guard lock(mutex_);
+  sessions_.erase(session);
+}
+
+std::size_t EventHub::clients() const {
+  std::lock_guard lock(mutex_);
+  return sessions_.size();
+}
+
+void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
+  // Serialised once here, shared by every client.
+  const pipeline::ActionsSnapshot* previous;
+  {
+    std::lock_guard lock(mutex_);
+    previous = latest_actions_.get();
+  }
+  auto batch = std::make_shared<const std::vector<StreamMessagePtr>>(FrameMessages(*event, previous));
+  std::vector<std::weak_ptr<WebSocketSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    latest_frame_ = event->frame;
+    if (event->anchors) latest_anchors_ = event->anchors;
+    if (event->actions) latest_actions_ = event->actions;
+    sessions.reserve(sessions_.size());
+    for (const auto& [key, weak] : sessions_) sessions.push_back(weak);
+  }
+  if (batch->empty()) return;
+  for (const auto& weak : sessions)
+    if (auto s = weak.lock()) s->Send(batch);
+}
+
+void EventHub::Fanout(const StreamBatch& batch) {
+  std::vector<std::weak_ptr<WebSocketSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [key, weak] : sessions_) sessions.push_back(weak);
+  }
+  for (const auto& weak : sessions)
+    if (auto s = weak.lock()) s->Send(batch);
+}
+
+void EventHub::DoStats() {
+  stats_timer_.expires_after(std::chrono::seconds(1));
+  stats_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) { self->OnStats(ec); });
+}
+
+void EventHub::OnStats(boost::system::error_code ec) {
+  if (ec) return;  // cancelled by Stop()
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) return;
+  }
+  Fanout(std::make_shared<const std::vector<StreamMessagePtr>>(
+      std::vector<StreamMessagePtr>{StatsMessage(engine_.status(), clients(), SystemClock().Now())}));
+  DoStats();
+}
+
+}  // namespace anchoring::server

@@ -6,7 +6,8 @@ namespace anchoring::server {
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options) {
   router.Add("GET", "/api/v1/health",
              [&engine, version = options.version](const ApiRequest& r) { return GetHealth(r, engine, version); });
-  router.Add("GET", "/api/v1/anchors", [&engine](const ApiRequest& r) { return ListAnchors(r, engine); });
+  router.AddWithHeaders("GET", "/api/v1/anchors", [&engine, cache = std::make_shared<LiveAnchorsCache>()](
+                                                      const ApiRequest& r) { return ListAnchorsCached(r, engine, *cache); });
   router.Add("GET", "/api/v1/anchors/{anchor_id}", [&engine](const ApiRequest& r) { return GetAnchor(r, engine); });
   router.Add("GET", "/api/v1/anchors/{anchor_id}/history",
              [&engine](const ApiRequest& r) { return GetAnchorHistory(r, engine); });

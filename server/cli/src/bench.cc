@@ -122,7 +122,7 @@ po::options_description BenchFlags() {
       ("connections", po::value<int>()->default_value(4), "api: keep-alive HTTP connections")
       ("clients", po::value<int>()->default_value(50), "api: WebSocket stream clients (besides the stalled one)")
       ("http-threads", po::value<int>()->default_value(1), "api: the server's threads")
-      ("data", po::value<std::string>(), "learning: the data set (anchord dataset build); conceptnet: the offline base to import");
+      ("data", po::value<std::string>(), "learning: the data set (anchord dataset build); conceptnet: the offline base to import; api: an action model file (default: the cached built-in one)");
   return d;
 }
 

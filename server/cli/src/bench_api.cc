@@ -13,9 +13,9 @@
 //           messages/s, whether the stalled client is still connected
 //           (GET /metrics), and the pipeline's frame rate without clients
 //           (the --seconds before they connect) and with them.
-// The cached built-in classifier and action model are used when `anchord
-// models` has made them; otherwise perception runs without categories and
-// there is no recognition (the JSON says which).
+// The cached built-in classifier and action model (or --data MODEL) are used
+// when `anchord models` has made them; otherwise perception runs without
+// categories and there is no recognition (the JSON says which).
 #include <unistd.h>
 
 #include <algorithm>
@@ -236,7 +236,10 @@ int RunApiBench(const po::variables_map& vm) {
   options.db_path = (dir / "anchord.db").string();
   const std::string data_dir = DefaultDataDir();
   const bool have_classifier = std::filesystem::is_regular_file(BuiltinClassifierPath(data_dir));
-  const bool have_actions = std::filesystem::is_regular_file(BuiltinActionModelPath(data_dir));
+  const std::filesystem::path action_model =
+      vm.count("data") ? std::filesystem::path(vm["data"].as<std::string>()) : BuiltinActionModelPath(data_dir);
+  const bool have_actions = std::filesystem::is_regular_file(action_model);
+  if (vm.count("data") && !have_actions) return UsageError("bench", "--data '" + action_model.string() + "' is not a file");
   if (have_classifier) {
     Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =
         pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(data_dir), options.perceiver.segmenter);
@@ -244,7 +247,7 @@ int RunApiBench(const po::variables_map& vm) {
     options.classifier = *classifier;
   }
   if (have_actions) {
-    Result<learning::LoadedModel> model = learning::LoadModel(BuiltinActionModelPath(data_dir));
+    Result<learning::LoadedModel> model = learning::LoadModel(action_model);
     if (!model.ok()) return UsageError("bench", model.status().message());
     options.action_model = std::make_shared<const learning::LoadedModel>(std::move(model).value());
   }
@@ -306,9 +309,9 @@ int RunApiBench(const po::variables_map& vm) {
   const double rate_with = MeasureFrameRate(engine, seconds);
   std::string page;
   if (Result<client::Response> r = client::Client("127.0.0.1", port).Get("/metrics"); r.ok()) page = r->body;
-  // Stop the pipeline, let the readers drain, then compare.
-  engine.Unsubscribe(listener);
+  // Stop the pipeline (its last frame counted too), let the readers drain, then compare.
   engine.Stop();
+  engine.Unsubscribe(listener);
   const double stream_seconds = std::chrono::duration<double>(Steady::now() - stream_start).count();
   std::uint64_t last_frame;
   {
@@ -368,7 +371,7 @@ int RunApiBench(const po::variables_map& vm) {
                                       {"connections", connections},
                                       {"http_threads", http_threads},
                                       {"classifier", have_classifier ? "builtin" : "none"},
-                                      {"actions", have_actions ? "builtin" : "none"},
+                                      {"actions", have_actions ? action_model.filename().string() : "none"},
                                       {"anchors", anchors_load.Json()},
                                       {"health", health.Json()},
                                       {"rps_ratio", Round(health.rps > 0 ? anchors_load.rps / health.rps : 0, 1000)},

@@ -35,6 +35,36 @@ Result<nlohmann::json> ListAnchors(const ApiRequest& request, const pipeline::En
   return nlohmann::json{{"at", at ? nlohmann::json(ToSeconds(*at)) : nlohmann::json()}, {"anchors", std::move(list)}};
 }
 
+std::shared_ptr<const std::string> LiveAnchorsCache::Body(const pipeline::Engine& engine) {
+  std::shared_ptr<const anchors::AnchorSet> snapshot = engine.anchors();
+  {
+    std::lock_guard lock(mutex_);
+    if (snapshot == snapshot_) return body_;
+  }
+  ApiRequest bare;
+  Result<nlohmann::json> body = ListAnchors(bare, engine);  // never fails without parameters
+  auto text = std::make_shared<const std::string>(body.ok() ? body->dump() : "");
+  // Serialised outside the lock: two threads may both make it once; the
+  // newer snapshot wins.
+  std::lock_guard lock(mutex_);
+  if (!snapshot_ || snapshot->stamp >= snapshot_->stamp) {
+    snapshot_ = std::move(snapshot);
+    body_ = text;
+  }
+  return text;
+}
+
+Result<Reply> ListAnchorsCached(const ApiRequest& request, const pipeline::Engine& engine, LiveAnchorsCache& cache) {
+  Reply reply;
+  if (!request.query.empty()) {
+    ANCHORING_ASSIGN_OR_RETURN(reply.body, ListAnchors(request, engine));
+    return reply;
+  }
+  reply.text = *cache.Body(engine);
+  reply.content_type = "application/json";
+  return reply;
+}
+
 Result<nlohmann::json> GetAnchor(const ApiRequest& request, const pipeline::Engine& engine) {
   ANCHORING_RETURN_IF_ERROR(RejectQuery(request, {}));
   ANCHORING_ASSIGN_OR_RETURN(AnchorId id, ParseAnchorId(request.params.at("anchor_id")));

@@ -3,7 +3,10 @@
 #ifndef ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
 #define ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
 
+#include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/server/server.h"
@@ -17,6 +20,20 @@ Result<nlohmann::json> GetHealth(const ApiRequest& request, const pipeline::Engi
 
 /// GET /api/v1/anchors (?category=, ?state=active|lost, ?at=TIME for the past)
 Result<nlohmann::json> ListAnchors(const ApiRequest& request, const pipeline::Engine& engine);
+/// The body of GET /api/v1/anchors without parameters (what dashboards
+/// poll), serialised once per anchor snapshot (a new one after each frame)
+/// and shared by the requests until the next. Thread-safe.
+class LiveAnchorsCache {
+ public:
+  std::shared_ptr<const std::string> Body(const pipeline::Engine& engine);
+
+ private:
+  std::mutex mutex_;  // guards the pair; the serialisation runs outside it
+  std::shared_ptr<const anchors::AnchorSet> snapshot_;
+  std::shared_ptr<const std::string> body_;
+};
+/// ListAnchors, answering from `cache` when the request has no parameters.
+Result<Reply> ListAnchorsCached(const ApiRequest& request, const pipeline::Engine& engine, LiveAnchorsCache& cache);
 /// GET /api/v1/anchors/{anchor_id}
 Result<nlohmann::json> GetAnchor(const ApiRequest& request, const pipeline::Engine& engine);
 /// GET /api/v1/anchors/{anchor_id}/history (?from=&to=&limit=)

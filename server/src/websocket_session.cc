@@ -86,7 +86,7 @@ void WebSocketSession::Close() {
     if (self->closing_ || !self->accepted_) return;
     self->closing_ = true;
     self->ws_.async_close(websocket::close_reason(websocket::close_code::going_away, "the server is stopping"),
-                          [self](beast::error_code) {});
+                          [self](beast::error_code) { self->close_timer_.cancel(); });
     self->close_timer_.expires_after(kCloseGrace);
     self->close_timer_.async_wait([self](beast::error_code ec) {
       if (!ec) beast::get_lowest_layer(self->ws_).close();
@@ -99,6 +99,7 @@ void WebSocketSession::DoRead() {
 }
 
 void WebSocketSession::OnRead(beast::error_code ec, std::size_t) {
+  if (ec) close_timer_.cancel();  // the session ends now; its close timer must not keep it for kCloseGrace
   if (ec == beast::error::timeout) {
     ++state_->metrics.stream_dropped;
     LOG_WARNING << "stream: closed a client silent for " << kStreamIdleTimeout.count() << " s";
@@ -275,7 +276,7 @@ void WebSocketSession::Drop(const std::string& reason) {
   ++state_->metrics.stream_dropped;
   LOG_WARNING << "stream: dropped a client, " << reason;
   ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, reason),
-                  [self = shared_from_this()](beast::error_code) {});
+                  [self = shared_from_this()](beast::error_code) { self->close_timer_.cancel(); });
   // A client that reads nothing never takes the close frame either.
   close_timer_.expires_after(kCloseGrace);
   close_timer_.async_wait([self = shared_from_this()](beast::error_code ec) {

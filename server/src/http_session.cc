@@ -14,7 +14,14 @@ namespace net = boost::asio;
 
 namespace {
 constexpr std::uint32_t kHeaderLimit = 16 * 1024;
+
+// 50, 0.5, 1e-06: the shortest form, for messages.
+std::string Number(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", value);
+  return buf;
 }
+}  // namespace
 
 std::string SharedState::NextRequestId() {
   // splitmix64 of (seed + counter): unique per request, unguessable enough for logs.
@@ -28,7 +35,16 @@ std::string SharedState::NextRequestId() {
 }
 
 HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<SharedState> state)
-    : stream_(std::move(socket)), state_(std::move(state)) {}
+    : stream_(std::move(socket)), state_(std::move(state)) {
+  beast::error_code ec;
+  const net::ip::address peer = stream_.socket().remote_endpoint(ec).address();
+  client_ = ec ? "unknown" : peer.to_string();
+  bool loopback = !ec && (peer.is_v4() ? peer.to_v4().is_loopback()
+                                       : peer.to_v6().is_loopback() ||
+                                             (peer.to_v6().is_v4_mapped() &&
+                                              net::ip::make_address_v4(net::ip::v4_mapped, peer.to_v6()).is_loopback()));
+  rate_limited_ = state_->rate_limiter && (!loopback || state_->options.rate_limit_loopback);
+}
 
 void HttpSession::Run() {
   net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
@@ -39,6 +55,41 @@ void HttpSession::DoRead() {
   parser_->header_limit(kHeaderLimit);
   parser_->body_limit(state_->options.body_limit);
   stream_.expires_after(std::chrono::seconds(state_->options.read_timeout_s));
+  http::async_read_header(stream_, buffer_, *parser_,
+                          beast::bind_front_handler(&HttpSession::OnReadHeader, shared_from_this()));
+}
+
+void HttpSession::OnReadHeader(beast::error_code ec, std::size_t bytes) {
+  if (ec) return OnRead(ec, bytes);
+  const auto& header = parser_->get();
+  std::optional<ApiResponse> refused;
+  if (rate_limited_) {
+    if (const long retry_after = state_->rate_limiter->Take(client_, std::chrono::steady_clock::now())) {
+      refused = Router::ErrorResponse(
+          ResourceExhaustedError("too many requests from " + client_ + ": at most " +
+                                 Number(state_->options.rate_limit) + " a second (burst " +
+                                 Number(state_->options.rate_burst) + "); retry after " +
+                                 std::to_string(retry_after) + " s")
+              .WithDetail("retry_after_s", std::to_string(retry_after)),
+          state_->NextRequestId());
+      refused->headers.emplace_back("Retry-After", std::to_string(retry_after));
+    }
+  }
+  const auto method = header.method_string();
+  if (!refused && IsWriteMethod(std::string_view(method.data(), method.size()))) {
+    const auto authorization = header[http::field::authorization];
+    if (Status s = CheckBearer(std::string_view(authorization.data(), authorization.size()), state_->options.token);
+        !s.ok())
+      refused = Router::ErrorResponse(s, state_->NextRequestId());
+  }
+  if (refused) {
+    // The body, if any, stays unread: answer, then drain it and close.
+    const bool body_follows = !parser_->is_done();
+    drain_after_reply_ = body_follows;
+    LOG_DEBUG << refused->status << " for " << header.method_string() << " " << header.target() << " from " << client_;
+    read_done_ = std::chrono::steady_clock::now();  // for the metrics' latency
+    return Reply(*refused, header.version(), header.keep_alive() && !body_follows);
+  }
   http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
 }
 
@@ -53,6 +104,7 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
     drain_after_reply_ = true;
     return Reply(Router::ErrorResponse(ResourceExhaustedError("the request body is over the limit of " +
                                                               std::to_string(state_->options.body_limit) + " bytes")
+                                           .WithDetail("field", "body")
                                            .WithDetail("limit", std::to_string(state_->options.body_limit)),
                                        request_id),
                  11, /*keep_alive=*/false);
@@ -60,6 +112,7 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
   if (ec == http::error::header_limit) {
     return Reply(Router::ErrorResponse(ResourceExhaustedError("the request headers are over the limit of " +
                                                               std::to_string(kHeaderLimit) + " bytes")
+                                           .WithDetail("field", "headers")
                                            .WithDetail("limit", std::to_string(kHeaderLimit)),
                                        request_id),
                  11, false);
@@ -73,6 +126,10 @@ void HttpSession::OnRead(beast::error_code ec, std::size_t) {
   api.method = std::string(request.method_string());
   api.request_id = request_id;
   api.body = std::move(request.body());
+  if (const auto it = request.find(http::field::authorization); it != request.end())
+    api.headers.emplace("authorization", std::string(it->value()));
+  if (const auto it = request.find(http::field::content_type); it != request.end())
+    api.headers.emplace("content-type", std::string(it->value()));
   Status parsed = ParseTarget(std::string_view(request.target().data(), request.target().size()), api.path, api.query);
   if (parsed.ok() && api.path == kStreamPath && beast::websocket::is_upgrade(request)) {
     // The stream: the socket moves to a WebSocketSession, this session ends.

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include <memory>
@@ -13,6 +14,7 @@
 #include "anchoring/server/server.h"
 #include "metrics.h"
 #include "router.h"
+#include "security.h"
 
 namespace anchoring::server {
 
@@ -25,6 +27,7 @@ struct SharedState {
   std::atomic<std::uint64_t> requests{0};
   Metrics metrics;
   std::shared_ptr<EventHub> hub;  // the stream's fan-out
+  std::unique_ptr<RateLimiter> rate_limiter;  // null when options.rate_limit is 0; thread-safe
 
   /// A fresh 8-hex-digit request id, for the error body and the log.
   std::string NextRequestId();

@@ -63,6 +63,10 @@ Result<Reply> GetMetrics(const ApiRequest& request, const pipeline::Engine& engi
 std::string MetricsText(const pipeline::EngineStatus& status, const MetricsSnapshot& metrics);
 /// GET /api/v1/stream without an upgrade: 400 FAILED_PRECONDITION naming the Upgrade header.
 Result<nlohmann::json> GetStreamWithoutUpgrade(const ApiRequest& request);
+/// GET /api/v1/openapi.json: the OpenAPI 3.1 document of this API.
+Result<nlohmann::json> GetOpenApi(const ApiRequest& request);
+/// schema/api/openapi.json's text, embedded at build time (generated openapi_document.cc).
+const std::string& OpenApiDocument();
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);

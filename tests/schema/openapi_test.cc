@@ -50,7 +50,9 @@ TEST_F(OpenApiTest, EveryResponseHasAnExampleThatMatchesItsSchema) {
       for (const auto& [status, response] : operation["responses"].items()) {
         const std::string where = method + " " + path + " " + status;
         ASSERT_TRUE(response.contains("content")) << where;
-        const json& media = response["content"]["application/json"];
+        // The one documented media type: JSON, or /metrics' Prometheus text.
+        ASSERT_EQ(response["content"].size(), 1u) << where;
+        const json& media = response["content"].begin().value();
         ASSERT_TRUE(media.contains("schema")) << where;
         ASSERT_TRUE(media.contains("example")) << where;
         EXPECT_EQ(JoinErrors(validator_.Validate(media["example"], media["schema"])), "") << where;

@@ -28,8 +28,10 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${openapi_json}"
 
 anchoring_add_library(server
   SRCS    src/server.cc src/listener.cc src/http_session.cc src/router.cc src/errors.cc src/json_codec.cc src/security.cc
-          src/routes.cc src/handlers/health.cc src/handlers/models.cc src/handlers/anchors.cc src/handlers/actions.cc src/handlers/affordances.cc
-          src/handlers/query.cc src/handlers/episodes.cc src/handlers/openapi.cc ${openapi_cc}
+          src/routes.cc src/metrics.cc src/event_hub.cc src/websocket_session.cc src/stream_codec.cc
+          src/handlers/health.cc src/handlers/metrics.cc src/handlers/models.cc src/handlers/anchors.cc
+          src/handlers/actions.cc src/handlers/affordances.cc src/handlers/query.cc src/handlers/episodes.cc
+          src/handlers/openapi.cc ${openapi_cc}
   PUBLIC  anchoring::pipeline
   PRIVATE Boost::headers nlohmann_json::nlohmann_json)
 

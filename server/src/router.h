@@ -15,6 +15,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -39,6 +40,7 @@ struct ApiResponse {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  std::string route;  // the matched route's pattern, for the metrics; "" when none matched
 };
 
 using Handler = std::function<Result<nlohmann::json>(const ApiRequest&)>;
@@ -49,6 +51,10 @@ struct Reply {
   nlohmann::json body;
   std::vector<std::pair<std::string, std::string>> headers;
   int status = 200;  // 201 for a POST that created something
+  /// When set, sent as the body instead of `body`, with `content_type`
+  /// (GET /metrics' text format).
+  std::optional<std::string> text;
+  std::string content_type;
 };
 using ReplyHandler = std::function<Result<Reply>(const ApiRequest&)>;
 
@@ -86,6 +92,7 @@ class Router {
   struct Route {
     std::string method;
     std::vector<std::string> segments;  // "{name}" marks a capture
+    std::string pattern;
     ReplyHandler handler;
   };
   static bool Match(const Route& route, const std::vector<std::string>& segments,

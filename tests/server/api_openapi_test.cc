@@ -136,6 +136,9 @@ const std::vector<Case>& Cases() {
       {"/api/v1/jobs/{job_id}", "200", "/api/v1/jobs/1"},
       {"/api/v1/jobs/{job_id}", "400", "/api/v1/jobs/abc"},
       {"/api/v1/jobs/{job_id}", "404", "/api/v1/jobs/99"},
+      {"/metrics", "200", "/metrics"},
+      {"/metrics", "400", "/metrics?format=json"},
+      {"/api/v1/stream", "400", "/api/v1/stream"},
   };
   return kCases;
 }
@@ -257,7 +260,13 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     Result<client::Response> r = Request(c.served, c.target, c.method, c.body);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_EQ(std::to_string(r->status), c.status) << r->body;
-    EXPECT_EQ(r->headers.at("content-type"), "application/json");
+    // The documented media type; /metrics' 200 is Prometheus text, the rest JSON.
+    const std::string media = response["content"].begin().key();
+    EXPECT_EQ(r->headers.at("content-type"), media);
+    if (media != "application/json") {
+      EXPECT_FALSE(r->body.empty());
+      continue;
+    }
     const json body = r->json();
     ASSERT_FALSE(body.is_discarded()) << r->body;
     EXPECT_EQ(testing::JoinErrors(validator_.Validate(body, response["content"]["application/json"]["schema"])), "")

@@ -3,10 +3,14 @@
 #ifndef ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
 #define ANCHORING_SERVER_SRC_HANDLERS_HANDLERS_H_
 
+#include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/server/server.h"
+#include "metrics.h"
 #include "router.h"
 
 namespace anchoring::server {
@@ -16,6 +20,20 @@ Result<nlohmann::json> GetHealth(const ApiRequest& request, const pipeline::Engi
 
 /// GET /api/v1/anchors (?category=, ?state=active|lost, ?at=TIME for the past)
 Result<nlohmann::json> ListAnchors(const ApiRequest& request, const pipeline::Engine& engine);
+/// The body of GET /api/v1/anchors without parameters (what dashboards
+/// poll), serialised once per anchor snapshot (a new one after each frame)
+/// and shared by the requests until the next. Thread-safe.
+class LiveAnchorsCache {
+ public:
+  std::shared_ptr<const std::string> Body(const pipeline::Engine& engine);
+
+ private:
+  std::mutex mutex_;  // guards the pair; the serialisation runs outside it
+  std::shared_ptr<const anchors::AnchorSet> snapshot_;
+  std::shared_ptr<const std::string> body_;
+};
+/// ListAnchors, answering from `cache` when the request has no parameters.
+Result<Reply> ListAnchorsCached(const ApiRequest& request, const pipeline::Engine& engine, LiveAnchorsCache& cache);
 /// GET /api/v1/anchors/{anchor_id}
 Result<nlohmann::json> GetAnchor(const ApiRequest& request, const pipeline::Engine& engine);
 /// GET /api/v1/anchors/{anchor_id}/history (?from=&to=&limit=)
@@ -57,6 +75,12 @@ Result<nlohmann::json> GetJob(const ApiRequest& request, const pipeline::Engine&
 /// GET /api/v1/episodes (?action=, ?limit=) and /api/v1/episodes/{episode_id}
 Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::Engine& engine);
 Result<nlohmann::json> GetEpisode(const ApiRequest& request, const pipeline::Engine& engine);
+/// GET /metrics: Prometheus text format 0.0.4 (engine status + server counters).
+Result<Reply> GetMetrics(const ApiRequest& request, const pipeline::Engine& engine, const Metrics& metrics);
+/// The page itself, a pure function of the two.
+std::string MetricsText(const pipeline::EngineStatus& status, const MetricsSnapshot& metrics);
+/// GET /api/v1/stream without an upgrade: 400 FAILED_PRECONDITION naming the Upgrade header.
+Result<nlohmann::json> GetStreamWithoutUpgrade(const ApiRequest& request);
 /// GET /api/v1/openapi.json: the OpenAPI 3.1 document of this API.
 Result<nlohmann::json> GetOpenApi(const ApiRequest& request);
 /// schema/api/openapi.json's text, embedded at build time (generated openapi_document.cc).
@@ -64,6 +88,8 @@ const std::string& OpenApiDocument();
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
+/// Registers /metrics and the stream's plain-HTTP answer (they need the server's metrics).
+void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics);
 
 }  // namespace anchoring::server
 

@@ -1,0 +1,118 @@
+#!/usr/bin/env bash
+# Issue "The service", end to end with the curl scripts of clients/curl: the
+# real anchord on the simulated kitchen (stir, then pour, endless), with a
+# token. It waits for anchors, labels the first stir and the first pour with
+# sentences, trains a model on those two episodes, and asks which anchor is
+# being stirred in a later round, through the example planner too; then
+# checks the error shapes the scripts get back, and that the daemon still
+# serves. The same steps by hand are in README.md, API.
+ANCHORD=$1
+SHARED=${2:-}
+PLANNER=${3:-}
+. "$(dirname "$0")/lib.sh"
+CURL_DIR="$(cd "$(dirname "$0")/../../clients/curl" && pwd)"
+dir=$(mktemp -d)
+trap 'kill $PID 2>/dev/null; rm -rf "$dir"' EXIT
+log=$dir/log
+export ANCHORD_TOKEN=integration-secret
+step() { echo "== $*"; }
+api() { "$CURL_DIR/$1" "${@:2}"; }
+
+# With the shared ConceptNet extract the stir answer carries its edges.
+kb=""
+if [ -n "$SHARED" ] && [ -d "$SHARED/conceptnet/kitchen_robot_kg_requests_output" ]; then
+  "$ANCHORD" conceptnet import "$SHARED/conceptnet/kitchen_robot_kg_requests_output" --db "$dir/anchord.db" >/dev/null ||
+    fail "conceptnet import failed"
+  kb=yes
+fi
+
+step "start anchord on sim:stir,pour with a token, no action model yet"
+start_daemon "$log" --source sim:stir,pour --data-dir "$dir" --db "$dir/anchord.db" --actions none --token "$ANCHORD_TOKEN"
+export ANCHORD_URL="http://127.0.0.1:$PORT"
+
+step "wait for anchors"
+for _ in $(seq 300); do
+  n=$(api anchors.sh | jq '[.anchors[] | select(.state == "active")] | length') || fail "anchors failed"
+  [ "$n" -ge 2 ] && break
+  sleep 0.1
+done
+[ "$n" -ge 2 ] || fail "fewer than 2 active anchors after 30 s"
+api health.sh | jq -e '.action_model == "none" and .source_state == "running"' >/dev/null || fail "health: $(api health.sh)"
+
+# The sim plays stir (seed 1), then pour (seed 1), then the next round, back
+# to back from the first frame, whose stamp is the first acquire's.
+t0=$(api events.sh "kind=acquire&limit=1" | jq '.events[0].t')
+stir=$("$ANCHORD" simulate --scenario stir --seed 1 --truth-only)
+pour=$("$ANCHORD" simulate --scenario pour --seed 1 --truth-only)
+stir_end=$(jq -n --argjson t0 "$t0" --argjson s "$stir" '$t0 + $s.duration')
+round_end=$(jq -n --argjson e "$stir_end" --argjson p "$pour" '$e + $p.duration')
+window() {  # window START_OF_SCENARIO TRUTH -> "from to": the hold, half a second either side
+  jq -rn --argjson s "$1" --argjson t "$2" '"\($s + $t.hold_window.start - 0.5) \($s + $t.hold_window.end + 0.5)"'
+}
+read -r stir_from stir_to <<<"$(window "$t0" "$stir")"
+read -r pour_from pour_to <<<"$(window "$stir_end" "$pour")"
+
+step "wait until the first round has played"
+for _ in $(seq 600); do
+  last=$(api health.sh | jq '.last_frame_stamp')
+  jq -en --argjson l "$last" --argjson e "$round_end" '$l > $e + 1' >/dev/null && break
+  sleep 0.1
+done
+jq -en --argjson l "$last" --argjson e "$round_end" '$l > $e + 1' >/dev/null || fail "the first round did not end in 60 s"
+
+step "a write without the token is refused"
+out=$(ANCHORD_TOKEN="" api sentence.sh "I am stirring the soup bowl with the wooden spoon" "$stir_from" "$stir_to" 2>&1)
+[ $? -eq 22 ] || fail "a sentence without the token was accepted: $out"
+jq -e '.error.code == 401 and .error.status == "UNAUTHENTICATED"' <<<"$out" >/dev/null || fail "no 401: $out"
+
+step "label the first stir and the first pour"
+ep1=$(api sentence.sh "I am stirring the soup bowl with the wooden spoon" "$stir_from" "$stir_to") || fail "stir sentence: $ep1"
+jq -e '.action == "stir" and ([.anchors[].category] | index("wooden_spoon") != null and index("soup_bowl") != null)' \
+  <<<"$ep1" >/dev/null || fail "stir episode: $ep1"
+ep2=$(api sentence.sh "I am pouring the beer bottle into the coffee mug" "$pour_from" "$pour_to") || fail "pour sentence: $ep2"
+jq -e '.action == "pour"' <<<"$ep2" >/dev/null || fail "pour episode: $ep2"
+api episodes.sh | jq -e '.episodes | length == 2' >/dev/null || fail "episodes: $(api episodes.sh)"
+api episode.sh "$(jq '.episode_id' <<<"$ep1")" | jq -e '.action == "stir"' >/dev/null || fail "episode 1"
+
+step "an unknown verb is a 422 naming the word"
+out=$(api sentence.sh "I am juggling the lemon" "$stir_from" "$stir_to" 2>&1)
+[ $? -eq 22 ] && jq -e '.error.code == 422 and (.error.details.words | tostring | contains("juggling"))' <<<"$out" >/dev/null ||
+  fail "unknown verb: $out"
+
+step "train on the two labelled episodes"
+job=$(api train.sh '{"kind": "lstm", "builtin_data": false}') || fail "train: $job"
+id=$(jq '.job_id' <<<"$job")
+done_job=$(api job.sh "$id" --wait 120) || fail "job: $done_job"
+jq -e '.state == "succeeded" and .labelled_episodes == 2 and .builtin_episodes == 0 and .model == "trained-\(.job_id)"' \
+  <<<"$done_job" >/dev/null || fail "job did not succeed: $done_job"
+api models.sh | jq -e --arg m "trained-$id" '.active.name == $m and .active.state == "ready" and ([.models[].name] | index($m) != null)' \
+  >/dev/null || fail "models: $(api models.sh)"
+
+step "ask which anchor is being stirred, in a later round"
+answer=$("$PLANNER" --port "$PORT" --timeout-s 60) || fail "the planner got no answer: $answer ($(api actions.sh | jq -c '.live'))"
+echo "$answer"
+jq -e '.action == "stir" and (.category == "soup_bowl" or .category == "wooden_spoon")' <<<"$answer" >/dev/null ||
+  fail "stirred: $answer"
+if [ -n "$kb" ]; then
+  q=$(api query.sh stir) || fail "query: $q"
+  jq -e '[.anchors[] | .evidence.affordance // empty | select(.affords and (.edges | length) > 0)] | length > 0' <<<"$q" \
+    >/dev/null || fail "no ConceptNet evidence in the stir answer: $q"
+fi
+api ask.sh "what is the person doing?" | jq -e '.kind == "doing"' >/dev/null || fail "doing: $(api ask.sh 'what is the person doing?')"
+out=$(api ask.sh "colourless green ideas?" 2>&1)
+[ $? -eq 22 ] && jq -e '.error.code == 422 and .error.details.field == "question"' <<<"$out" >/dev/null || fail "ask: $out"
+
+step "metrics and the OpenAPI document"
+api metrics.sh | grep -q '^anchord_frames_received_total' || fail "metrics"
+api openapi.sh | jq -e '.openapi | startswith("3.")' >/dev/null || fail "openapi"
+
+step "bad input through curl, and the daemon keeps serving"
+out=$(ANCHORD_TOKEN=wrong api train.sh '{}' 2>&1)
+[ $? -eq 22 ] && jq -e '.error.code == 403' <<<"$out" >/dev/null || fail "wrong token: $out"
+out=$(api train.sh '{"kind": 3}' 2>&1)
+[ $? -eq 22 ] && jq -e '.error.code == 400 and .error.details.field == "kind"' <<<"$out" >/dev/null || fail "wrong type: $out"
+code=$(curl -s -o /dev/null -w '%{http_code}' --path-as-is "$ANCHORD_URL/api/v1/../../etc/passwd")
+[ "$code" = 400 ] || fail "path traversal answered $code"
+api health.sh | jq -e '.status == "ok"' >/dev/null || fail "the daemon stopped serving"
+stop_daemon TERM
+echo "ok: labelled, trained and asked through the curl scripts"

@@ -26,13 +26,25 @@ int HttpStatusFor(const Status& status) {
   return 500;
 }
 
+namespace {
+
+// An error may quote what the client sent, cut to a length: keep it valid
+// UTF-8 (invalid bytes become U+FFFD), so that the error body always
+// serialises (nlohmann's dump() throws on invalid UTF-8).
+std::string Utf8(const std::string& text) {
+  const std::string quoted = nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return nlohmann::json::parse(quoted).get<std::string>();
+}
+
+}  // namespace
+
 nlohmann::json ErrorJson(const Status& status, const std::string& request_id) {
   nlohmann::json details = nlohmann::json::object();
-  for (const auto& [key, value] : status.details()) details[key] = value;
+  for (const auto& [key, value] : status.details()) details[Utf8(key)] = Utf8(value);
   return {{"error",
            {{"code", HttpStatusFor(status)},
             {"status", std::string(StatusCodeName(status.code()))},
-            {"message", status.message()},
+            {"message", Utf8(status.message())},
             {"details", std::move(details)},
             {"request_id", request_id}}}};
 }
@@ -42,8 +54,8 @@ nlohmann::json MethodNotAllowedJson(const std::string& method, const std::string
   return {{"error",
            {{"code", 405},
             {"status", "METHOD_NOT_ALLOWED"},
-            {"message", "method " + method + " is not allowed on " + path + "; allowed: " + allow},
-            {"details", {{"method", method}, {"allow", allow}}},
+            {"message", Utf8("method " + method + " is not allowed on " + path + "; allowed: " + allow)},
+            {"details", {{"method", Utf8(method)}, {"allow", allow}}},
             {"request_id", request_id}}}};
 }
 

@@ -174,9 +174,11 @@ void HttpSession::DoDrain() {
   if (drained_ == 0) {
     beast::error_code ignored;
     stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ignored);
+    // One deadline for the whole drain: a client that trickles its body
+    // byte by byte cannot hold the connection open.
+    stream_.expires_after(std::chrono::seconds(2));
   }
   if (drained_ > kDrainLimit) return;  // enough: let the socket close
-  stream_.expires_after(std::chrono::seconds(2));
   stream_.async_read_some(net::buffer(drain_buffer_),
                           beast::bind_front_handler(&HttpSession::OnDrain, shared_from_this()));
 }

@@ -153,9 +153,9 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
       continue;
     }
     request.params = std::move(params);
-    for (const Check& check : checks_)
-      if (Status s = check(request); !s.ok()) return ErrorResponse(s, request.request_id);
     try {
+      for (const Check& check : checks_)
+        if (Status s = check(request); !s.ok()) return ErrorResponse(s, request.request_id);
       Result<Reply> result = route.handler(request);
       if (!result.ok()) {
         ApiResponse error = ErrorResponse(result.status(), request.request_id);
@@ -169,7 +169,7 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
         response.body = std::move(*result->text);
         response.content_type = result->content_type;
       } else {
-        response.body = result->body.dump();
+        response.body = result->body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
       }
       response.headers = std::move(result->headers);
       return response;

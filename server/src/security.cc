@@ -46,7 +46,9 @@ class StrictSax final : public nlohmann::json_sax<nlohmann::json> {
   }
   bool key(string_t& key) override {
     if (keys_.back().insert(key).second) return true;
-    error = "the key '" + key.substr(0, 64) + "' is given twice";
+    std::size_t cut = std::min<std::size_t>(key.size(), 64);
+    while (cut > 0 && cut < key.size() && (static_cast<unsigned char>(key[cut]) & 0xC0) == 0x80) --cut;  // whole characters
+    error = "the key '" + key.substr(0, cut) + "' is given twice";
     return false;
   }
   bool end_object() override {

@@ -5,6 +5,7 @@
 
 #include "anchoring/core/log.h"
 #include "json_codec.h"
+#include "security.h"
 
 namespace anchoring::server {
 
@@ -16,6 +17,7 @@ namespace websocket = beast::websocket;
 namespace {
 
 constexpr std::size_t kMaxListedItems = 1000;  // "types" and "anchors" entries in one client message
+constexpr std::size_t kMaxFilteredAnchors = 4096;  // included plus excluded anchor ids, per client
 constexpr auto kCloseGrace = std::chrono::seconds(2);
 
 Status BadMessage(std::string message, std::string field) {
@@ -130,6 +132,11 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
   };
   const nlohmann::json message = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (message.is_discarded()) return fail(BadMessage("the message is not valid JSON", "/"));
+  // Strict, as for HTTP bodies: no duplicate keys, nesting at most
+  // kMaxJsonDepth (nothing deeper goes near a recursive function).
+  if (!CheckJsonBody("application/json", text).ok())
+    return fail(BadMessage("the message is not strict JSON (a key given twice, or nesting deeper than " +
+                               std::to_string(kMaxJsonDepth) + ")", "/"));
   if (!message.is_object()) return fail(BadMessage("the message must be a JSON object", "/"));
   for (const auto& [key, value] : message.items())
     if (key != "type" && key != "types" && key != "anchors")
@@ -152,7 +159,7 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
       if (!index) {
         std::string names;
         for (const char* name : kStreamTypes) names += (names.empty() ? "" : ", ") + std::string(name);
-        return fail(BadMessage((t.is_string() ? "'" + t.get<std::string>() + "'" : t.dump()) +
+        return fail(BadMessage((t.is_string() ? "'" + t.get<std::string>() + "'" : std::string("a ") + t.type_name()) +
                                    " is not a message type; use " + names,
                                "/types/" + std::to_string(i)));
       }
@@ -167,7 +174,7 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
     for (std::size_t i = 0; i < list->size(); ++i) {
       const nlohmann::json& a = (*list)[i];
       Result<AnchorId> id = a.is_string() ? ParseAnchorId(a.get<std::string>())
-                                          : Result<AnchorId>(InvalidArgumentError(a.dump() + " is not an anchor id"));
+                                          : Result<AnchorId>(InvalidArgumentError(std::string("a ") + a.type_name() + " is not an anchor id"));
       if (!id.ok()) return fail(BadMessage(id.status().message(), "/anchors/" + std::to_string(i)));
       ids->insert(id->value());
     }
@@ -200,6 +207,15 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
         for (const std::string& id : *ids) included_.erase(id);
       }
     }
+  }
+  // Bounded: the filters live as long as the connection.
+  if (included_.size() + excluded_.size() > kMaxFilteredAnchors) {
+    included_.clear();
+    excluded_.clear();
+    all_anchors_ = true;
+    return fail(BadMessage("more than " + std::to_string(kMaxFilteredAnchors) +
+                               " anchors in the filters; they are reset to every anchor",
+                           "/anchors"));
   }
   EnqueueText("subscribed", SubscriptionText());
 }
@@ -265,7 +281,10 @@ void WebSocketSession::DoWrite() {
 
 void WebSocketSession::OnWrite(beast::error_code ec, std::size_t) {
   writing_ = false;
-  if (ec) return;  // the socket ended; the pending read ends the session
+  if (ec) {  // the socket ended; the pending read ends the session, and nothing more is written
+    closing_ = true;
+    return;
+  }
   ++state_->metrics.stream_messages;
   queue_.pop_front();
   if (!queue_.empty() && !closing_) DoWrite();

@@ -111,6 +111,18 @@ TEST_F(SecurityApiTest, DuplicateKeysAre400) {
   ExpectStillServing();
 }
 
+// A repeated key quoted in the message is cut at 64 bytes; cut inside a
+// character it made an error body that was not UTF-8, whose serialisation
+// threw out of the event loop and ended the daemon (found in review).
+TEST_F(SecurityApiTest, ALongRepeatedNonAsciiKeyIs400AndTheDaemonLives) {
+  std::string key = "a";
+  for (int i = 0; i < 40; ++i) key += "\xc3\xa9";  // é: byte 64 falls inside one
+  ExpectError(PostJson("{\"" + key + "\": 1, \"" + key + "\": 2}"), 400, "INVALID_ARGUMENT",
+              "the request body is not strict JSON: the key '" + key.substr(0, 63) + "' is given twice",
+              {{"field", "body"}});
+  ExpectStillServing();
+}
+
 TEST_F(SecurityApiTest, WrongTypeIs400NamingTheField) {
   ExpectError(PostJson(R"({"text": 5})"), 400, "INVALID_ARGUMENT", "'text' must be a string", {{"field", "/text"}});
   ExpectStillServing();

@@ -298,6 +298,17 @@ TEST_F(StreamTest, BadMessagesGetAnErrorAndTheConnectionStays) {
   EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","anchors":["NOT AN ID"]})"),
             BadMessage("'NOT AN ID' is not an anchor id (such as coffee-mug-1)", "/anchors/0"));
   EXPECT_EQ(ws.ErrorFor(R"({"type":"unsubscribe"})"), BadMessage("unsubscribe needs 'types' or 'anchors'", "/types"));
+  // Found in review: a deeply nested entry was serialised recursively, and a
+  // repeated key passed.
+  EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","types":[)" + std::string(5000, '[') + std::string(5000, ']') + "]}"),
+            BadMessage("the message is not strict JSON (a key given twice, or nesting deeper than 64)", "/"));
+  EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","type":"unsubscribe"})"),
+            BadMessage("the message is not strict JSON (a key given twice, or nesting deeper than 64)", "/"));
+  EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","types":[7]})"),
+            BadMessage("a number is not a message type; use anchor.acquired, anchor.reacquired, "
+                       "anchor.tracked, anchor.lost, anchor.deleted, anchor.merged, anchor.relabelled, "
+                       "action.predicted, stats",
+                       "/types/0"));
   EXPECT_EQ(ws.ErrorFor("{}", /*binary=*/true),
             BadMessage("the stream takes JSON text messages, not binary ones", "/"));
   // Still up, and still streaming.

@@ -250,9 +250,10 @@ Result<Question> ParseQuestion(const std::string& text, const std::string& field
   }
   if (!verb) return Unparsed("the question", words, field);
   if (!q.agent.empty()) return Unparsed("the words", {q.agent}, field);
-  // "what is stirring", "what is used to stir", "what is being stirred with": the actor;
-  // "what is being stirred", "which anchor is stirred": what is acted on.
-  const bool acts = used || trailing_with || (IsGerund(*verb) && !being);
+  // "what is stirring", "what stirs", "what is used to stir", "what is being
+  // stirred with": the actor; "what is being stirred", "which anchor is
+  // stirred": what is acted on (a passive: "being", or a participle).
+  const bool acts = used || trailing_with || !(being || IsParticiple(*verb));
   q.kind = acts ? QuestionKind::kWhichActs : QuestionKind::kWhichIsActedOn;
   return q;
 }

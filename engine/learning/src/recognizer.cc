@@ -64,6 +64,23 @@ const char* RecognizerEventName(RecognizerEvent::Kind kind) {
   return "?";
 }
 
+std::vector<RecognizerEvent> ActionRecognizer::ContinueFrom(ActionRecognizer& previous, double t) {
+  std::vector<RecognizerEvent> ended;
+  for (Pair& pair : previous.pairs_) {
+    pair.out.end = t;
+    if (pair.announced < 0) continue;  // never announced: nobody heard of it
+    ended.push_back({RecognizerEvent::Kind::kEnd, pair.out});
+    previous.finished_.push_back(pair.out);
+  }
+  previous.pairs_.clear();
+  if (previous.model_->classes == model_->classes) {
+    finished_ = previous.finished_;
+    while (finished_.size() > options_.keep_finished) finished_.pop_front();
+  }
+  next_id_ = std::max(next_id_, previous.next_id_);
+  return ended;
+}
+
 ActionRecognizer::ActionRecognizer(std::shared_ptr<const LoadedModel> model, RecognizerOptions options)
     : model_(std::move(model)), options_(std::move(options)) {
   ANCHORING_THROW_UNLESS(model_ && model_->model, "ActionRecognizer needs a fitted model");

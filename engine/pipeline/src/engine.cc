@@ -135,6 +135,7 @@ void Engine::Stop() {
 void Engine::MakeActionModel(std::stop_token stop) {
   Result<std::shared_ptr<const learning::LoadedModel>> model = options_.make_action_model(options_.classifier, stop);
   if (!model.ok() && model.status().code() == StatusCode::kCancelled) return;
+  if (actions()->model_state != ActionModelState::kLoading) return;  // a newer model came first
   if (model.ok()) return AdoptActionModel(*model, options_.action_model_name);
   auto next = std::make_shared<ActionsSnapshot>();
   {
@@ -197,6 +198,8 @@ Result<TrainingData> Engine::GatherTrainingData(const TrainRequest& request, std
 Result<JobInfo> Engine::StartTraining(const TrainRequest& request) {
   if (!training_) return FailedPreconditionError("this daemon trains no models: it was started without a models folder");
   ANCHORING_RETURN_IF_ERROR(TrainingJobs::Validate(request));
+  if (actions()->model_state == ActionModelState::kLoading)
+    return AbortedError("the action model is still being made (see GET /api/v1/models); one fit at a time");
   // Nothing to train on is said at once, not by a job that fails.
   const bool builtin = request.builtin_data && !options_.builtin_dataset.empty() &&
                        std::filesystem::exists(options_.builtin_dataset);
@@ -325,13 +328,22 @@ std::vector<anchors::AnchorDelta> Engine::RepairAnchors(const PerceptSet& percep
 
 std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set) {
   if (percepts.table_plane) table_ = perception::TableFrame::FromPlane(*percepts.table_plane);
+  // A new model (the first, or a training job's): the recogniser and the
+  // feedback start again with it; the old recogniser's live pairs end now
+  // (their end events go to the history like any other), and action ids
+  // continue after its last.
+  std::vector<learning::RecognizerEvent> ended;
+  std::vector<std::string> ended_classes;
   {
-    // A new model (the first, or a training job's): the recogniser and the
-    // feedback start again with it.
     std::lock_guard lock(actions_mutex_);
     published_table_ = table_;  // for table_frame() on other threads
     if (pending_model_) {
-      recognizer_ = std::make_unique<learning::ActionRecognizer>(pending_model_, options_.recognizer);
+      auto next = std::make_unique<learning::ActionRecognizer>(pending_model_, options_.recognizer);
+      if (recognizer_) {
+        ended = next->ContinueFrom(*recognizer_, ToSeconds(percepts.stamp));
+        ended_classes = recognizer_->model().classes;
+      }
+      recognizer_ = std::move(next);
       feedback_.reset();
       pending_model_.reset();
     }
@@ -344,8 +356,8 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
   const std::vector<std::string>& classes = recognizer_->model().classes;
   const auto affords = [this](const std::string& id, const std::string& action) { return CategoryAffords(id, action); };
   std::vector<anchors::AnchorEvent> out;
-  for (const learning::RecognizerEvent& e : events) {
-    const RecognizedAction r = ToRecognized(e.pair, classes, affords);
+  const auto record = [&](const learning::RecognizerEvent& e, const std::vector<std::string>& names) {
+    const RecognizedAction r = ToRecognized(e.pair, names, affords);
     char probability[16];
     std::snprintf(probability, sizeof probability, "%.3f", r.probability);
     for (const auto& [id, other, role] : {std::tuple(r.a, r.b, "mover"), std::tuple(r.b, r.a, "partner")}) {
@@ -360,10 +372,12 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
     }
     LOG_INFO << "action " << learning::RecognizerEventName(e.kind) << ": " << r.action << " (" << probability
              << ") " << r.a.value() << " with " << r.b.value();
-  }
+  };
+  for (const learning::RecognizerEvent& e : ended) record(e, ended_classes);
+  for (const learning::RecognizerEvent& e : events) record(e, classes);
   // A new snapshot while anything is live or something just ended.
   std::lock_guard lock(actions_mutex_);
-  if (events.empty() && recognizer_->live().empty() && actions_->live.empty() &&
+  if (events.empty() && ended.empty() && recognizer_->live().empty() && actions_->live.empty() &&
       actions_->table_frame == table_.has_value())
     return out;
   auto next = std::make_shared<ActionsSnapshot>(*actions_);

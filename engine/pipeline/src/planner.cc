@@ -47,7 +47,10 @@ Result<std::vector<Pair>> PairsAt(const Engine& engine, const std::string& actio
       std::optional<Time> start, end;
       Pair pair;
     };
-    std::map<std::uint64_t, Span> spans;
+    // Action ids restart with the daemon, so a pair is a span from its
+    // start event: a later start with the same id begins another span.
+    std::vector<Span> spans;
+    std::map<std::uint64_t, std::size_t> open;  // action id -> its latest span
     for (const history::EventRecord& e : *events) {
       const auto& d = e.event.details;
       const auto field = [&](const char* key) {
@@ -61,8 +64,13 @@ Result<std::vector<Pair>> PairsAt(const Engine& engine, const std::string& actio
       } catch (...) {
         continue;
       }
-      Span& s = spans[id];
-      if (field("phase") == "start" || !s.start) s.start = e.event.stamp;
+      auto it = open.find(id);
+      if (field("phase") == "start" || it == open.end()) {
+        spans.emplace_back();
+        it = open.insert_or_assign(id, spans.size() - 1).first;
+      }
+      Span& s = spans[it->second];
+      if (!s.start) s.start = e.event.stamp;
       if (field("phase") == "end") s.end = e.event.stamp;
       if (e.event.stamp <= at) {
         s.pair = {id, e.event.anchor_id, AnchorId(field("with")), field("action"), 0.0, "history"};
@@ -72,8 +80,8 @@ Result<std::vector<Pair>> PairsAt(const Engine& engine, const std::string& actio
         }
       }
     }
-    for (const auto& [id, s] : spans)
-      if (s.start && *s.start <= at && (!s.end || *s.end >= at) && s.pair.action == action) pairs[id] = s.pair;
+    for (const Span& s : spans)
+      if (s.start && *s.start <= at && (!s.end || *s.end >= at) && s.pair.action == action) pairs[s.pair.action_id] = s.pair;
   }
   // Without a history, the engine's own memory: the finished actions (the
   // last 100) and the live ones, by their first sample's time (the history

@@ -1,5 +1,6 @@
 #include "anchoring/pipeline/training_jobs.h"
 
+#include <charconv>
 #include <cstdio>
 
 #include "anchoring/core/log.h"
@@ -50,6 +51,17 @@ const char* JobStateName(JobState state) {
 TrainingJobs::TrainingJobs(std::filesystem::path models_dir, DataSource data, OnModel on_model)
     : models_dir_(std::move(models_dir)), data_(std::move(data)), on_model_(std::move(on_model)) {
   ANCHORING_THROW_UNLESS(static_cast<bool>(data_), "TrainingJobs needs a data source");
+  // Job ids name the model files: continue after the trained-N.json already
+  // there (a restarted daemon must not write over a model in use).
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(models_dir_, ec)) {
+    const std::string stem = entry.path().stem().string();
+    if (entry.path().extension() != ".json" || stem.rfind("trained-", 0) != 0) continue;
+    std::uint64_t n = 0;
+    const char* first = stem.data() + 8;
+    const auto [end, err] = std::from_chars(first, stem.data() + stem.size(), n);
+    if (err == std::errc() && end == stem.data() + stem.size() && n >= next_id_) next_id_ = n + 1;
+  }
   worker_ = std::jthread([this](std::stop_token stop) { Work(stop); });
 }
 

@@ -177,6 +177,14 @@ TEST(LanguageTest, QuestionsAboutActionsWhereAndDoing) {
   EXPECT_EQ(q->kind, QuestionKind::kWhichActs);
   EXPECT_EQ(q->action, "slice");
 
+  // Found in review: the simple present asks for the actor too.
+  q = ParseQuestion("what stirs?");
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->kind, QuestionKind::kWhichActs);
+  q = ParseQuestion("which anchor is sliced?");
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->kind, QuestionKind::kWhichIsActedOn);
+
   q = ParseQuestion("which object is used to mix");
   ASSERT_TRUE(q.ok()) << q.status();
   EXPECT_EQ(q->kind, QuestionKind::kWhichActs);

@@ -122,6 +122,40 @@ TEST(RecognizerEventsTest, APairIsAnnouncedThenEndsWhenBothAreStill) {
   EXPECT_NEAR(recognizer.finished().front().mean.sum(), 1.0f, 1e-4);
 }
 
+// A new model mid-action (a training job's): the old recogniser's live pair
+// ends then, with an end event, stays in the finished list, and the new
+// recogniser numbers its pairs after it (found in review: ids restarted at 1
+// and the pair never ended in the history).
+TEST(RecognizerEventsTest, ANewRecogniserEndsTheOldLivePairsAndContinuesTheIds) {
+  auto old = std::make_unique<ActionRecognizer>(SmallModel(Signals::kPosVel));
+  double t = 0;
+  std::uint64_t live_id = 0;
+  for (int k = 0; k <= static_cast<int>(2.0 * kFps) && live_id == 0; ++k) {
+    t = k / kFps;
+    for (const RecognizerEvent& e : old->Update(t, Scene(t)))
+      if (e.kind == RecognizerEvent::Kind::kStart) live_id = e.pair.action_id;
+  }
+  ASSERT_NE(live_id, 0u) << "no pair announced within 2 s";
+  ActionRecognizer next(SmallModel(Signals::kPosVel));
+  const std::vector<RecognizerEvent> ended = next.ContinueFrom(*old, t);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].kind, RecognizerEvent::Kind::kEnd);
+  EXPECT_EQ(ended[0].pair.action_id, live_id);
+  EXPECT_EQ(ended[0].pair.end, t);
+  EXPECT_TRUE(old->live().empty());
+  ASSERT_EQ(next.finished().size(), 1u);
+  EXPECT_EQ(next.finished().front().action_id, live_id);
+  old.reset();  // the new one owns nothing of the old
+  std::uint64_t new_id = 0;
+  for (int k = static_cast<int>(t * kFps) + 1; k <= static_cast<int>(8.0 * kFps) && new_id == 0; ++k) {
+    const double tk = k / kFps;
+    for (const RecognizerEvent& e : next.Update(tk, Scene(tk)))
+      if (e.kind == RecognizerEvent::Kind::kStart) new_id = e.pair.action_id;
+  }
+  ASSERT_NE(new_id, 0u) << "the spoon still stirs: a new pair starts";
+  EXPECT_GT(new_id, live_id);
+}
+
 TEST(RecognizerEventsTest, TheHandAndStillObjectsStartNothing) {
   ActionRecognizer recognizer(SmallModel(Signals::kPosVel));
   for (int k = 0; k <= static_cast<int>(5.0 * kFps); ++k) {

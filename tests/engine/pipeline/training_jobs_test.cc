@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <random>
 
 namespace anchoring::pipeline {
@@ -149,6 +150,17 @@ TEST_F(TrainingJobsTest, BadRequestsAndFailedDataAreReported) {
   EXPECT_EQ(done->error, "there is nothing to train on: no labelled episode and no built-in data set");
   EXPECT_FALSE(fs::exists(dir_ / "trained-1.json"));
   EXPECT_EQ(jobs.Find(7).status().code(), StatusCode::kNotFound);
+}
+
+TEST_F(TrainingJobsTest, JobsNumberAfterTheModelsAlreadySaved) {
+  fs::create_directories(dir_);
+  std::ofstream(dir_ / "trained-4.json") << "{}";
+  std::ofstream(dir_ / "trained-x.json") << "{}";
+  TrainingJobs jobs(
+      dir_, [](const TrainRequest&, std::stop_token) -> Result<TrainingData> { return TrainingData{}; }, nullptr);
+  Result<JobInfo> job = jobs.Start(TrainRequest{});
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->id, 5u) << "a restarted daemon must not write over trained-4.json";
 }
 
 TEST_F(TrainingJobsTest, StoppingTheDaemonCancelsTheRunningJob) {

@@ -93,6 +93,13 @@ class ActionRecognizer {
   /// One frame: the anchors seen now. Returns what started, changed or ended.
   std::vector<RecognizerEvent> Update(double t, const std::vector<ObjectPosition>& objects);
 
+  /// Takes over from the recogniser this one replaces (a new model): ends
+  /// its live pairs at `t` (their kEnd events are returned, with the old
+  /// model's classes), keeps its finished pairs when both models have the
+  /// same classes, and numbers new pairs after its last, so that action ids
+  /// stay unique across the swap.
+  std::vector<RecognizerEvent> ContinueFrom(ActionRecognizer& previous, double t);
+
   std::vector<PairRecognition> live() const;
   const std::deque<PairRecognition>& finished() const { return finished_; }
   const LoadedModel& model() const { return *model_; }

@@ -93,7 +93,8 @@ class TrainingJobs {
   using DataSource = std::function<Result<TrainingData>(const TrainRequest&, std::stop_token)>;
   using OnModel = std::function<void(std::shared_ptr<const learning::LoadedModel>, const JobInfo&)>;
 
-  /// Saves models in `models_dir` (created when needed); `on_model` is called
+  /// Saves models in `models_dir` (created when needed), numbering jobs after
+  /// the trained-N.json files already there; `on_model` is called
   /// on the worker thread for each fitted model whose request says activate.
   TrainingJobs(std::filesystem::path models_dir, DataSource data, OnModel on_model);
   ~TrainingJobs();

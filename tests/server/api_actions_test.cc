@@ -48,29 +48,6 @@ class StirringDetections final : public sensor::FrameSource {
   int next_ = 0;
 };
 
-// A small LSTM fitted briefly on random 12-wide (pos+vel) sequences: the
-// plumbing is under test here, not the model (tests/engine/learning).
-std::shared_ptr<const learning::LoadedModel> SmallModel() {
-  std::mt19937 rng(5);
-  std::normal_distribution<float> noise;
-  std::vector<learning::Sequence> data;
-  for (int i = 0; i < 10; ++i) {
-    learning::Sequence s;
-    s.label = i % 5;
-    s.x = Eigen::MatrixXf::NullaryExpr(20, 12, [&] { return noise(rng) + 0.3f * s.label; });
-    data.push_back(std::move(s));
-  }
-  auto loaded = std::make_shared<learning::LoadedModel>();
-  loaded->model = std::move(learning::MakeModel("lstm")).value();
-  learning::FitOptions fit;
-  fit.max_epochs = 2;
-  EXPECT_TRUE(loaded->model->Fit(data, data, 5, fit).ok());
-  loaded->classes = {"pour", "put", "stir", "grate", "slice"};
-  loaded->preprocessing.mean = Eigen::VectorXf::Zero(12);
-  loaded->preprocessing.stddev = Eigen::VectorXf::Constant(12, 0.05f);
-  return loaded;
-}
-
 class ActionsApiTest : public ::testing::Test {
  protected:
   void SetUp() override { Start(false); }
@@ -80,7 +57,7 @@ class ActionsApiTest : public ::testing::Test {
     pipeline::EngineOptions options;
     options.playback = {*sensor::Rate::Parse("max"), false};
     options.db_path = served_.db();
-    options.action_model = SmallModel();
+    options.action_model = SmallActionModel();
     if (conceptnet) {
       const std::filesystem::path csv = std::filesystem::path(served_.db()).parent_path() / "whisk.csv";
       std::ofstream out(csv);

@@ -17,27 +17,6 @@ using nlohmann::json;
 
 constexpr double kStart = 1'800'000'000.0;  // the FakeClock's start: frame 0's stamp after rebasing
 
-// 30 frames at 10 Hz: a bowl standing at (0, 0, 1), a whisk moving 1 cm a frame along x.
-class ScriptedDetections final : public sensor::FrameSource {
- public:
-  Status Open() override { return OkStatus(); }
-  Result<Frame> Next() override {
-    if (next_ >= 30) return OutOfRangeError("end");
-    Frame f;
-    f.sequence = next_;
-    f.stamp = TimeFromSeconds(next_ * 0.1);
-    auto box = [](Eigen::Vector3f c, float half) { return AlignedBox3{c.array() - half, c.array() + half}; };
-    f.detections.push_back({"bowl", 1.0f, box({0, 0, 1}, 0.08f), "bowl_1"});
-    f.detections.push_back({"whisk", 0.9f, box({0.3f + 0.01f * next_, 0, 1}, 0.05f), "whisk_1"});
-    ++next_;
-    return f;
-  }
-  std::string description() const override { return "scripted"; }
-
- private:
-  int next_ = 0;
-};
-
 class AnchorsApiTest : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -51,27 +51,6 @@ class StirringUntilTheEnd final : public sensor::FrameSource {
   int next_ = 0;
 };
 
-std::shared_ptr<const learning::LoadedModel> SmallModel() {
-  std::mt19937 rng(5);
-  std::normal_distribution<float> noise;
-  std::vector<learning::Sequence> data;
-  for (int i = 0; i < 10; ++i) {
-    learning::Sequence s;
-    s.label = i % 5;
-    s.x = Eigen::MatrixXf::NullaryExpr(20, 12, [&] { return noise(rng) + 0.3f * s.label; });
-    data.push_back(std::move(s));
-  }
-  auto loaded = std::make_shared<learning::LoadedModel>();
-  loaded->model = std::move(learning::MakeModel("lstm")).value();
-  learning::FitOptions fit;
-  fit.max_epochs = 2;
-  EXPECT_TRUE(loaded->model->Fit(data, data, 5, fit).ok());
-  loaded->classes = {"pour", "put", "stir", "grate", "slice"};
-  loaded->preprocessing.mean = Eigen::VectorXf::Zero(12);
-  loaded->preprocessing.stddev = Eigen::VectorXf::Constant(12, 0.05f);
-  return loaded;
-}
-
 // The participle of each class, for "which anchor is being ...?".
 std::string Participle(const std::string& action) {
   if (action == "put") return "put";
@@ -88,7 +67,7 @@ class LanguageApiTest : public ::testing::Test {
   void Start(bool history) {
     pipeline::EngineOptions options;
     options.playback = {*sensor::Rate::Parse("max"), false};
-    options.action_model = SmallModel();
+    options.action_model = SmallActionModel();
     if (history) {
       StartWithHistory(options);
     } else {

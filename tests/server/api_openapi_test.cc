@@ -23,27 +23,6 @@ namespace {
 
 using nlohmann::json;
 
-// 30 frames at 10 Hz: a bowl standing still, a whisk moving along x.
-class ScriptedDetections final : public sensor::FrameSource {
- public:
-  Status Open() override { return OkStatus(); }
-  Result<Frame> Next() override {
-    if (next_ >= 30) return OutOfRangeError("end");
-    Frame f;
-    f.sequence = next_;
-    f.stamp = TimeFromSeconds(next_ * 0.1);
-    auto box = [](Eigen::Vector3f c, float half) { return AlignedBox3{c.array() - half, c.array() + half}; };
-    f.detections.push_back({"bowl", 1.0f, box({0, 0, 1}, 0.08f), "bowl_1"});
-    f.detections.push_back({"whisk", 0.9f, box({0.3f + 0.01f * next_, 0, 1}, 0.05f), "whisk_1"});
-    ++next_;
-    return f;
-  }
-  std::string description() const override { return "scripted"; }
-
- private:
-  int next_ = 0;
-};
-
 json ReadDocument() {
   std::ifstream in(std::string(ANCHORING_SCHEMA_DIR) + "/openapi.json");
   return json::parse(in);

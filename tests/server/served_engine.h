@@ -1,6 +1,7 @@
 // A real Engine behind a real Server on a loopback port, with its database
 // in a fresh folder, for the API tests: one place that starts and stops
-// them in order.
+// them in order; and the scripted source and small action model that
+// several API tests share.
 #ifndef ANCHORING_TESTS_SERVER_SERVED_ENGINE_H_
 #define ANCHORING_TESTS_SERVER_SERVED_ENGINE_H_
 
@@ -10,12 +11,58 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <random>
 #include <string>
 
 #include "anchoring/client/client.h"
+#include "anchoring/learning/model.h"
 #include "anchoring/server/server.h"
 
 namespace anchoring::server {
+
+// 30 frames at 10 Hz: a bowl standing at (0, 0, 1), a whisk moving 1 cm a frame along x.
+class ScriptedDetections final : public sensor::FrameSource {
+ public:
+  Status Open() override { return OkStatus(); }
+  Result<Frame> Next() override {
+    if (next_ >= 30) return OutOfRangeError("end");
+    Frame f;
+    f.sequence = next_;
+    f.stamp = TimeFromSeconds(next_ * 0.1);
+    auto box = [](Eigen::Vector3f c, float half) { return AlignedBox3{c.array() - half, c.array() + half}; };
+    f.detections.push_back({"bowl", 1.0f, box({0, 0, 1}, 0.08f), "bowl_1"});
+    f.detections.push_back({"whisk", 0.9f, box({0.3f + 0.01f * next_, 0, 1}, 0.05f), "whisk_1"});
+    ++next_;
+    return f;
+  }
+  std::string description() const override { return "scripted"; }
+
+ private:
+  int next_ = 0;
+};
+
+// A small LSTM fitted briefly on random 12-wide (pos+vel) sequences: the
+// plumbing is under test here, not the model (tests/engine/learning).
+inline std::shared_ptr<const learning::LoadedModel> SmallActionModel() {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise;
+  std::vector<learning::Sequence> data;
+  for (int i = 0; i < 10; ++i) {
+    learning::Sequence s;
+    s.label = i % 5;
+    s.x = Eigen::MatrixXf::NullaryExpr(20, 12, [&] { return noise(rng) + 0.3f * s.label; });
+    data.push_back(std::move(s));
+  }
+  auto loaded = std::make_shared<learning::LoadedModel>();
+  loaded->model = std::move(learning::MakeModel("lstm")).value();
+  learning::FitOptions fit;
+  fit.max_epochs = 2;
+  EXPECT_TRUE(loaded->model->Fit(data, data, 5, fit).ok());
+  loaded->classes = {"pour", "put", "stir", "grate", "slice"};
+  loaded->preprocessing.mean = Eigen::VectorXf::Zero(12);
+  loaded->preprocessing.stddev = Eigen::VectorXf::Constant(12, 0.05f);
+  return loaded;
+}
 
 class ServedEngine {
  public:

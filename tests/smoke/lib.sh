@@ -3,21 +3,28 @@ set -u
 fail() { echo "FAIL: $*" >&2; exit 1; }
 skip() { echo "SKIP: $*"; exit 77; }
 
-# start_daemon LOG ARGS...: starts anchord serve on a free loopback port,
-# waits until it logs the port, and sets PID and PORT.
-start_daemon() {
+# serve_on LOG COMMAND...: runs the command (an anchord serve), waits until it
+# logs the address it serves on, and sets PID and PORT.
+serve_on() {
   local log=$1; shift
-  # --conceptnet-offline: smoke tests talk to loopback only, never the public API.
-  "$ANCHORD" serve --port 0 --conceptnet-offline "$@" >"$log" 2>&1 &
+  "$@" >"$log" 2>&1 &
   PID=$!
   for _ in $(seq 100); do
-    PORT=$(sed -n 's|.*serving http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$log" | head -n1)
+    PORT=$(sed -n 's|.*serving http://[^:]*:\([0-9]*\)/.*|\1|p' "$log" | head -n1)
     [ -n "$PORT" ] && return 0
     kill -0 "$PID" 2>/dev/null || { cat "$log" >&2; fail "anchord exited before serving"; }
     sleep 0.1
   done
   cat "$log" >&2
   fail "anchord did not start serving within 10 s"
+}
+
+# start_daemon LOG ARGS...: starts anchord serve on a free loopback port,
+# waits until it logs the port, and sets PID and PORT.
+start_daemon() {
+  local log=$1; shift
+  # --conceptnet-offline: smoke tests talk to loopback only, never the public API.
+  serve_on "$log" "$ANCHORD" serve --port 0 --conceptnet-offline "$@"
 }
 
 # stop_daemon SIGNAL: sends the signal and checks anchord exits 0 within 1 s.

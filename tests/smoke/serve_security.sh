@@ -21,21 +21,6 @@ out=$(timeout 20 "$ANCHORD" serve --bind 0.0.0.0 --port 0 --token short "${commo
 grep -q "the token must be 16 to 256 printable ASCII characters" <<<"$out" || fail "no reason given: $out"
 echo "ok: a short token exits $rc"
 
-# serve_on LOG ARGS...: starts anchord and sets PID and PORT from its "serving" line.
-serve_on() {
-  local log=$1; shift
-  "$@" >"$log" 2>&1 &
-  PID=$!
-  for _ in $(seq 100); do
-    PORT=$(sed -n 's|.*serving http://[^:]*:\([0-9]*\)/.*|\1|p' "$log" | head -n1)
-    [ -n "$PORT" ] && return 0
-    kill -0 "$PID" 2>/dev/null || { cat "$log" >&2; fail "anchord exited before serving"; }
-    sleep 0.1
-  done
-  cat "$log" >&2
-  fail "anchord did not start serving within 10 s"
-}
-
 token=smoke-token-0123456789
 ANCHORD_TOKEN=$token serve_on "$tmp/env.log" "$ANCHORD" serve --bind 0.0.0.0 --port 0 "${common[@]}"
 code=$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$PORT/api/v1/health")

@@ -88,8 +88,28 @@ jq -e '.state == "succeeded" and .labelled_episodes == 2 and .builtin_episodes =
 api models.sh | jq -e --arg m "trained-$id" '.active.name == $m and .active.state == "ready" and ([.models[].name] | index($m) != null)' \
   >/dev/null || fail "models: $(api models.sh)"
 
-step "ask which anchor is being stirred, in a later round"
-answer=$("$PLANNER" --port "$PORT" --timeout-s 60) || fail "the planner got no answer: $answer ($(api actions.sh | jq -c '.live'))"
+step "ask which anchor is being stirred, in a later round's stir"
+# Ask during the circling of the first stir round that starts after the new
+# model took over (rounds are seeds 2, 3, ...), so that the live pair is the
+# spoon's and not a pour the two-episode model might misread (under load the
+# job can end in any part of a round).
+now=$(api health.sh | jq '.last_frame_stamp')
+start=$round_end
+ask_at=""
+for seed in 2 3 4; do
+  s_truth=$("$ANCHORD" simulate --scenario stir --seed $seed --truth-only)
+  p_truth=$("$ANCHORD" simulate --scenario pour --seed $seed --truth-only)
+  at=$(jq -n --argjson s "$start" --argjson t "$s_truth" '$s + $t.action_window.start + 1.5')
+  if jq -en --argjson a "$at" --argjson n "$now" '$a > $n + 1' >/dev/null; then ask_at=$at; break; fi
+  start=$(jq -n --argjson s "$start" --argjson a "$s_truth" --argjson b "$p_truth" '$s + $a.duration + $b.duration')
+done
+[ -n "$ask_at" ] || fail "no stir round left to ask in"
+for _ in $(seq 900); do
+  last=$(api health.sh | jq '.last_frame_stamp')
+  jq -en --argjson l "$last" --argjson a "$ask_at" '$l >= $a' >/dev/null && break
+  sleep 0.1
+done
+answer=$("$PLANNER" --port "$PORT" --timeout-s 30) || fail "the planner got no answer: $answer ($(api actions.sh | jq -c '.live'))"
 echo "$answer"
 jq -e '.action == "stir" and (.category == "soup_bowl" or .category == "wooden_spoon")' <<<"$answer" >/dev/null ||
   fail "stirred: $answer"

@@ -111,7 +111,11 @@ for _ in $(seq 900); do
 done
 answer=$("$PLANNER" --port "$PORT" --timeout-s 30) || fail "the planner got no answer: $answer ($(api actions.sh | jq -c '.live'))"
 echo "$answer"
-jq -e '.action == "stir" and (.category == "soup_bowl" or .category == "wooden_spoon")' <<<"$answer" >/dev/null ||
+# The best pair is the stir's objects: the bowl or the spoon named, or named
+# as its partner (recognition may pair the moved bowl with a cup beside it,
+# as in a clean-clone run: cup-2 with soup-bowl-2).
+jq -e '.action == "stir" and ((.category == "soup_bowl" or .category == "wooden_spoon") or
+       (.with | test("^(soup-bowl|wooden-spoon)-[0-9]+$")))' <<<"$answer" >/dev/null ||
   fail "stirred: $answer"
 if [ -n "$kb" ]; then
   q=$(api query.sh stir) || fail "query: $q"

@@ -31,7 +31,7 @@ anchoring_add_library(server
           src/routes.cc src/metrics.cc src/event_hub.cc src/websocket_session.cc src/stream_codec.cc
           src/handlers/health.cc src/handlers/metrics.cc src/handlers/models.cc src/handlers/anchors.cc
           src/handlers/actions.cc src/handlers/affordances.cc src/handlers/query.cc src/handlers/episodes.cc
-          src/handlers/openapi.cc ${openapi_cc}
+          src/handlers/openapi.cc src/handlers/camera.cc src/camera_jpeg.cc src/static_files.cc ${openapi_cc}
   PUBLIC  anchoring::pipeline
   PRIVATE Boost::headers nlohmann_json::nlohmann_json)
 

@@ -7,4 +7,7 @@ anchoring_add_library(cli
           src/segment.cc src/evaluate.cc src/dataset.cc src/learning.cc src/bench_learning.cc
   PUBLIC  anchoring::server anchoring::pipeline
   PRIVATE anchoring::sim anchoring::client Boost::headers anchoring::perception anchoring::affordance Boost::program_options nlohmann_json::nlohmann_json)
-target_compile_definitions(anchoring_cli PRIVATE ANCHORING_VERSION="${PROJECT_VERSION}")
+# The dashboard is served from the source tree's web/ unless --web-root says
+# otherwise (an installed daemon points it at its copy of web/).
+target_compile_definitions(anchoring_cli PRIVATE ANCHORING_VERSION="${PROJECT_VERSION}"
+                           ANCHORING_WEB_ROOT="${PROJECT_SOURCE_DIR}/web")

@@ -2,16 +2,19 @@
 
 #include <boost/asio/post.hpp>
 
+#include "anchoring/core/log.h"
+
 #include "websocket_session.h"
 
 namespace anchoring::server {
 
 namespace net = boost::asio;
 
-EventHub::EventHub(net::io_context& ioc, pipeline::Engine& engine, Metrics& metrics)
+EventHub::EventHub(net::io_context& ioc, pipeline::Engine& engine, Metrics& metrics, CameraJpeg& jpeg)
     : strand_(net::make_strand(ioc)),
       engine_(engine),
       metrics_(metrics),
+      jpeg_(jpeg),
       stats_timer_(strand_),
       latest_frame_(engine.status().frames_received),
       latest_anchors_(engine.anchors()),
@@ -70,7 +73,7 @@ void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
     std::lock_guard lock(mutex_);
     previous = latest_actions_.get();
   }
-  auto batch = std::make_shared<const std::vector<StreamMessagePtr>>(FrameMessages(*event, previous));
+  std::vector<StreamMessagePtr> messages = FrameMessages(*event, previous);
   std::vector<std::weak_ptr<WebSocketSession>> sessions;
   {
     std::lock_guard lock(mutex_);
@@ -80,7 +83,26 @@ void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
     sessions.reserve(sessions_.size());
     for (const auto& [key, weak] : sessions_) sessions.push_back(weak);
   }
-  if (batch->empty()) return;
+  // The camera image: only for sessions that asked, and at most
+  // kCameraMessageRate a second whatever the frame rate.
+  const auto now = std::chrono::steady_clock::now();
+  if (event->camera && !event->camera->pixels.empty() &&
+      now - last_camera_ >= std::chrono::duration<double>(1.0 / kCameraMessageRate)) {
+    bool wanted = false;
+    for (const auto& weak : sessions)
+      if (auto s = weak.lock(); s && s->wants_camera()) wanted = true;
+    if (wanted) {
+      Result<std::shared_ptr<const std::string>> jpeg = jpeg_.Encode(*event->camera);
+      if (jpeg.ok()) {
+        messages.push_back(CameraMessage(*event->camera, **jpeg));
+        last_camera_ = now;
+      } else {
+        LOG_WARNING << "stream: no camera image for frame " << event->frame << ": " << jpeg.status();
+      }
+    }
+  }
+  if (messages.empty()) return;
+  auto batch = std::make_shared<const std::vector<StreamMessagePtr>>(std::move(messages));
   for (const auto& weak : sessions)
     if (auto s = weak.lock()) s->Send(batch);
 }

@@ -6,7 +6,9 @@
 //          it to its strand, so the pipeline never waits for the network.
 // Outputs: each frame's messages (stream_codec.h), serialised once on the
 //          hub's strand and handed to every session as one batch; a stats
-//          message once a second.
+//          message once a second; a camera message (the frame's JPEG and
+//          boxes) at most kCameraMessageRate a second, encoded only while
+//          some session subscribed to "camera".
 // Threads: Join/Leave/clients() are thread-safe. The session list is copied
 //          (weak pointers) under the mutex and the batch is handed over
 //          without holding it; each session queues and writes on its own
@@ -24,6 +26,7 @@
 #include <vector>
 
 #include "anchoring/pipeline/engine.h"
+#include "camera_jpeg.h"
 #include "metrics.h"
 #include "stream_codec.h"
 
@@ -35,7 +38,7 @@ using StreamBatch = std::shared_ptr<const std::vector<StreamMessagePtr>>;
 
 class EventHub : public std::enable_shared_from_this<EventHub> {
  public:
-  EventHub(boost::asio::io_context& ioc, pipeline::Engine& engine, Metrics& metrics);
+  EventHub(boost::asio::io_context& ioc, pipeline::Engine& engine, Metrics& metrics, CameraJpeg& jpeg);
 
   /// Subscribes to the engine and starts the once-a-second stats.
   void Start();
@@ -59,6 +62,8 @@ class EventHub : public std::enable_shared_from_this<EventHub> {
   boost::asio::strand<boost::asio::io_context::executor_type> strand_;
   pipeline::Engine& engine_;
   Metrics& metrics_;
+  CameraJpeg& jpeg_;
+  std::chrono::steady_clock::time_point last_camera_{};  // on strand_
   boost::asio::steady_timer stats_timer_;
   std::uint64_t listener_ = 0;  // the engine subscription; 0 when none
 

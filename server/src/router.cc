@@ -156,31 +156,13 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
     try {
       for (const Check& check : checks_)
         if (Status s = check(request); !s.ok()) return ErrorResponse(s, request.request_id);
-      Result<Reply> result = route.handler(request);
-      if (!result.ok()) {
-        ApiResponse error = ErrorResponse(result.status(), request.request_id);
-        error.route = route.pattern;
-        return error;
-      }
-      ApiResponse response;
-      response.status = result->status;
-      response.route = route.pattern;
-      if (result->text) {
-        response.body = std::move(*result->text);
-        response.content_type = result->content_type;
-      } else {
-        response.body = result->body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-      }
-      response.headers = std::move(result->headers);
-      return response;
     } catch (const std::exception& e) {
       LOG_ERROR << "request " << request.request_id << " " << request.method << " " << request.path
-                << " threw: " << e.what();
-      ApiResponse error = ErrorResponse(
-          InternalError("internal error; see the daemon log for request " + request.request_id), request.request_id);
-      error.route = route.pattern;
-      return error;
+                << " threw in a check: " << e.what();
+      return ErrorResponse(InternalError("internal error; see the daemon log for request " + request.request_id),
+                           request.request_id);
     }
+    return Respond(route.handler, request, route.pattern);
   }
   if (!allow.empty()) {
     ApiResponse response;
@@ -190,8 +172,40 @@ ApiResponse Router::Dispatch(ApiRequest request) const {
     response.route = matched_pattern;
     return response;
   }
+  if (fallback_ && request.method == "GET" && request.path.rfind("/api/", 0) != 0) return Respond(fallback_, request, "static");
   return ErrorResponse(NotFoundError("no route for " + request.path).WithDetail("path", request.path),
                        request.request_id);
+}
+
+void Router::SetFallback(ReplyHandler handler) { fallback_ = std::move(handler); }
+
+ApiResponse Router::Respond(const ReplyHandler& handler, const ApiRequest& request, const std::string& pattern) {
+  try {
+    Result<Reply> result = handler(request);
+    if (!result.ok()) {
+      ApiResponse error = ErrorResponse(result.status(), request.request_id);
+      error.route = pattern;
+      return error;
+    }
+    ApiResponse response;
+    response.status = result->status;
+    response.route = pattern;
+    if (result->text) {
+      response.body = std::move(*result->text);
+      response.content_type = result->content_type;
+    } else {
+      response.body = result->body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    }
+    response.headers = std::move(result->headers);
+    return response;
+  } catch (const std::exception& e) {
+    LOG_ERROR << "request " << request.request_id << " " << request.method << " " << request.path
+              << " threw: " << e.what();
+    ApiResponse error = ErrorResponse(
+        InternalError("internal error; see the daemon log for request " + request.request_id), request.request_id);
+    error.route = pattern;
+    return error;
+  }
 }
 
 }  // namespace anchoring::server

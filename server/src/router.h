@@ -74,6 +74,11 @@ class Router {
   using Check = std::function<Status(const ApiRequest&)>;
   void AddCheck(Check check);
 
+  /// Answers the GET requests whose path no route matches and does not
+  /// start with /api/ (the dashboard's static files); without one, they are 404. Its responses count under
+  /// the route name `static` in the metrics.
+  void SetFallback(ReplyHandler handler);
+
   /// The route table: (method, pattern) in the order added, for the test that
   /// every route is documented in schema/api/openapi.json and back.
   std::vector<std::pair<std::string, std::string>> routes() const;
@@ -97,8 +102,10 @@ class Router {
   };
   static bool Match(const Route& route, const std::vector<std::string>& segments,
                     std::map<std::string, std::string>* params);
+  static ApiResponse Respond(const ReplyHandler& handler, const ApiRequest& request, const std::string& pattern);
   std::vector<Route> routes_;
   std::vector<Check> checks_;
+  ReplyHandler fallback_;
 };
 
 }  // namespace anchoring::server

@@ -1,5 +1,6 @@
 // Every route of the API, in one table.
 #include "handlers/handlers.h"
+#include "static_files.h"
 
 namespace anchoring::server {
 
@@ -33,10 +34,15 @@ void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& op
   router.Add("GET", "/api/v1/openapi.json", [](const ApiRequest& r) { return GetOpenApi(r); });
 }
 
-void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics) {
+void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics, CameraJpeg& jpeg,
+                      const std::string& web_root) {
   router.AddWithHeaders("GET", "/metrics",
                         [&engine, &metrics](const ApiRequest& r) { return GetMetrics(r, engine, metrics); });
   router.Add("GET", "/api/v1/stream", [](const ApiRequest& r) { return GetStreamWithoutUpgrade(r); });
+  router.AddWithHeaders("GET", "/api/v1/camera.jpg",
+                        [&engine, &jpeg](const ApiRequest& r) { return GetCameraJpeg(r, engine, jpeg); });
+  if (!web_root.empty())
+    router.SetFallback([web_root](const ApiRequest& r) { return ServeStaticFile(r, web_root); });
 }
 
 }  // namespace anchoring::server

@@ -89,8 +89,9 @@ Status Server::Start() {
   });
   AddRoutes(router, state_->engine, o);
   if (state_->extra_routes) state_->extra_routes(router);
-  AddServiceRoutes(router, state_->engine, state_->shared->metrics);
-  state_->shared->hub = std::make_shared<EventHub>(state_->ioc, state_->engine, state_->shared->metrics);
+  AddServiceRoutes(router, state_->engine, state_->shared->metrics, state_->shared->camera_jpeg, o.web_root);
+  state_->shared->hub = std::make_shared<EventHub>(state_->ioc, state_->engine, state_->shared->metrics,
+                                                   state_->shared->camera_jpeg);
   state_->listener = std::make_shared<Listener>(state_->ioc, state_->shared);
   ANCHORING_RETURN_IF_ERROR(state_->listener->Bind({address, state_->options.port}));
   state_->listener->Run();

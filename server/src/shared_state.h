@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "anchoring/server/server.h"
+#include "camera_jpeg.h"
 #include "metrics.h"
 #include "router.h"
 #include "security.h"
@@ -27,6 +28,7 @@ struct SharedState {
   std::atomic<std::uint64_t> requests{0};
   Metrics metrics;
   std::shared_ptr<EventHub> hub;  // the stream's fan-out
+  CameraJpeg camera_jpeg;         // shared by the hub's camera messages and GET /api/v1/camera.jpg
   std::unique_ptr<RateLimiter> rate_limiter;  // null when options.rate_limit is 0; thread-safe
 
   /// A fresh 8-hex-digit request id, for the error body and the log.

@@ -24,6 +24,13 @@ std::string Envelope(const std::string& type, std::uint64_t frame, Time t, const
 
 }  // namespace
 
+StreamTypeSet DefaultStreamTypes() {
+  StreamTypeSet types;
+  types.set();
+  types.reset(*StreamTypeIndex("camera"));
+  return types;
+}
+
 std::optional<std::size_t> StreamTypeIndex(const std::string& type) {
   for (std::size_t i = 0; i < kStreamTypes.size(); ++i)
     if (type == kStreamTypes[i]) return i;
@@ -114,11 +121,55 @@ StreamMessagePtr SnapshotMessage(std::uint64_t frame, const anchors::AnchorSet& 
   return m;
 }
 
+std::string Base64(const std::string& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    out += {kAlphabet[v >> 18], kAlphabet[(v >> 12) & 63], kAlphabet[(v >> 6) & 63], kAlphabet[v & 63]};
+  }
+  if (i + 1 == bytes.size()) {
+    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    out += {kAlphabet[v >> 18], kAlphabet[(v >> 12) & 63], '=', '='};
+  } else if (i + 2 == bytes.size()) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
+    out += {kAlphabet[v >> 18], kAlphabet[(v >> 12) & 63], kAlphabet[(v >> 6) & 63], '='};
+  }
+  return out;
+}
+
+StreamMessagePtr CameraMessage(const pipeline::CameraView& view, const std::string& jpeg) {
+  nlohmann::json boxes = nlohmann::json::array();
+  for (const pipeline::CameraView::Box& b : view.boxes)
+    boxes.push_back({{"anchor_id", b.anchor_id.value()},
+                     {"category", b.category},
+                     {"x", b.box.x},
+                     {"y", b.box.y},
+                     {"width", b.box.width},
+                     {"height", b.box.height}});
+  auto m = std::make_shared<StreamMessage>();
+  m->type = "camera";
+  m->coalesce_key = "camera";
+  m->text = Envelope(m->type, view.frame, view.stamp,
+                     "\"width\":" + std::to_string(view.width) + ",\"height\":" + std::to_string(view.height) +
+                         ",\"boxes\":" + boxes.dump() + ",\"jpeg\":\"" + Base64(jpeg) + "\"");
+  return m;
+}
+
 StreamMessagePtr StatsMessage(const pipeline::EngineStatus& s, std::size_t clients, Time now) {
-  const nlohmann::json body = {{"frames_received", s.frames_received},  {"frame_rate", Round(s.frame_rate, 100)},
-                               {"perception_ms", Round(s.perception_ms, 100)},
-                               {"anchoring_ms", Round(s.anchoring_ms, 1000)}, {"anchors", s.anchors},
-                               {"live_actions", s.live_actions},         {"clients", clients}};
+  nlohmann::json body = {{"frames_received", s.frames_received},  {"frame_rate", Round(s.frame_rate, 100)},
+                         {"perception_ms", Round(s.perception_ms, 100)},
+                         {"anchoring_ms", Round(s.anchoring_ms, 1000)}, {"anchors", s.anchors},
+                         {"live_actions", s.live_actions},         {"clients", clients},
+                         {"source_state", pipeline::SourceStateName(s.source_state)}};
+  if (s.source_state == pipeline::SourceState::kFailed) body["source_error"] = s.source_error;
+  body["last_frame_age_s"] = s.last_frame_age_s ? nlohmann::json(Round(*s.last_frame_age_s, 1000)) : nlohmann::json();
+  body["table"] = s.table_plane ? nlohmann::json({Round(s.table_plane->x(), 1e5), Round(s.table_plane->y(), 1e5),
+                                                  Round(s.table_plane->z(), 1e5), Round(s.table_plane->w(), 1e5)})
+                                : nlohmann::json();
   std::string rest = body.dump();
   rest = rest.substr(1, rest.size() - 2);  // the members, without the braces
   auto m = std::make_shared<StreamMessage>();

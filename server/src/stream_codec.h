@@ -10,6 +10,7 @@
 #define ANCHORING_SERVER_SRC_STREAM_CODEC_H_
 
 #include <array>
+#include <bitset>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -21,9 +22,15 @@
 namespace anchoring::server {
 
 /// The types a client can subscribe to, in this order.
-inline constexpr std::array<const char*, 9> kStreamTypes = {
-    "anchor.acquired", "anchor.reacquired", "anchor.tracked", "anchor.lost", "anchor.deleted",
-    "anchor.merged",   "anchor.relabelled", "action.predicted", "stats"};
+inline constexpr std::array<const char*, 10> kStreamTypes = {
+    "anchor.acquired", "anchor.reacquired", "anchor.tracked",   "anchor.lost", "anchor.deleted",
+    "anchor.merged",   "anchor.relabelled", "action.predicted", "stats",       "camera"};
+using StreamTypeSet = std::bitset<kStreamTypes.size()>;
+/// The types a client gets until it subscribes: every type but "camera"
+/// (a JPEG image, tens of KB, up to kCameraMessageRate a second), which a
+/// client asks for by name.
+StreamTypeSet DefaultStreamTypes();
+inline constexpr double kCameraMessageRate = 10.0;  // camera messages per second, at most
 /// The index of a type in kStreamTypes; nullopt for any other text.
 std::optional<std::size_t> StreamTypeIndex(const std::string& type);
 
@@ -55,8 +62,15 @@ std::vector<StreamMessagePtr> FrameMessages(const pipeline::EngineEvent& event,
 StreamMessagePtr SnapshotMessage(std::uint64_t frame, const anchors::AnchorSet& anchors,
                                  const pipeline::ActionsSnapshot& actions);
 
+/// {"type": "camera", "frame", "t", "width", "height", "jpeg": base64 of `jpeg`,
+///  "boxes": [{"anchor_id", "category", "x", "y", "width", "height"}]} (image pixels)
+StreamMessagePtr CameraMessage(const pipeline::CameraView& view, const std::string& jpeg);
+/// Standard base64 (RFC 4648, with padding).
+std::string Base64(const std::string& bytes);
+
 /// {"type": "stats", "t", "frames_received", "frame_rate", "perception_ms", "anchoring_ms",
-///  "anchors", "live_actions", "clients"}
+///  "anchors", "live_actions", "clients", "source_state", "source_error" (when failed),
+///  "last_frame_age_s" (null before the first frame), "table" ([a, b, c, d] or null)}
 StreamMessagePtr StatsMessage(const pipeline::EngineStatus& status, std::size_t clients, Time now);
 
 /// {"type": "error", "error": {the one error shape}}

@@ -28,7 +28,7 @@ Status BadMessage(std::string message, std::string field) {
 
 WebSocketSession::WebSocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<SharedState> state)
     : ws_(std::move(socket)), state_(std::move(state)), close_timer_(ws_.get_executor()) {
-  types_.set();
+  types_ = DefaultStreamTypes();
 }
 
 WebSocketSession::~WebSocketSession() {
@@ -180,13 +180,14 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
     }
   }
   if (subscribe) {
-    if (!types && !ids) {  // {"type": "subscribe"}: everything again
-      types_.set();
+    if (!types && !ids) {  // {"type": "subscribe"}: everything again (the default types)
+      types_ = DefaultStreamTypes();
       all_anchors_ = true;
       included_.clear();
       excluded_.clear();
     }
-    if (types) types_ = types_.all() ? *types : (types_ | *types);
+    // From the default (or every type), a subscribe keeps only those listed; afterwards it adds.
+    if (types) types_ = (types_ == DefaultStreamTypes() || types_.all()) ? *types : (types_ | *types);
     if (ids) {
       if (all_anchors_ && excluded_.empty()) {
         all_anchors_ = false;
@@ -208,6 +209,7 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
       }
     }
   }
+  wants_camera_ = types_.test(*StreamTypeIndex("camera"));
   // Bounded: the filters live as long as the connection.
   if (included_.size() + excluded_.size() > kMaxFilteredAnchors) {
     included_.clear();

@@ -24,6 +24,7 @@
 #ifndef ANCHORING_SERVER_SRC_WEBSOCKET_SESSION_H_
 #define ANCHORING_SERVER_SRC_WEBSOCKET_SESSION_H_
 
+#include <atomic>
 #include <bitset>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -55,6 +56,8 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   void Send(StreamBatch batch);
   /// Closes with 1001 "going away" (thread-safe).
   void Close();
+  /// Whether the client subscribed to "camera" (thread-safe).
+  bool wants_camera() const { return wants_camera_.load(std::memory_order_relaxed); }
 
  private:
   void OnAccept(boost::beast::error_code ec);
@@ -80,7 +83,8 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 
   // The subscription. Types: a bit per kStreamTypes entry, all set at first.
   // Anchors: every anchor but `excluded_` (all_anchors_), or only `included_`.
-  std::bitset<kStreamTypes.size()> types_;
+  StreamTypeSet types_;
+  std::atomic<bool> wants_camera_{false};  // types_ has "camera"; read by the hub
   bool all_anchors_ = true;
   std::set<std::string> included_, excluded_;
 };

@@ -11,3 +11,6 @@ anchoring_add_test(server_security_test SRCS security_test.cc DEPS anchoring::se
 target_include_directories(server_security_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 anchoring_add_test(server_api_security_test SRCS api_security_test.cc DEPS anchoring::server anchoring::client LABEL api)
 target_include_directories(server_api_security_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+# Issue 9: what the web dashboard needs of the server (static files, camera).
+anchoring_add_test(server_api_dashboard_test SRCS api_dashboard_test.cc DEPS anchoring::server anchoring::client anchoring::pipeline Boost::headers nlohmann_json::nlohmann_json LABEL api)
+target_include_directories(server_api_dashboard_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)

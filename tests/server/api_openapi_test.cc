@@ -28,9 +28,10 @@ json ReadDocument() {
   return json::parse(in);
 }
 
-// Which server answers a case: the full one, one whose ConceptNet base is
-// empty (503), or one whose rate limit is spent (429).
-enum class Served { kFull, kEmptyBase, kSpent };
+// Which server answers a case: the full one (a source of detections, so no
+// camera image), one whose ConceptNet base is empty (503), one whose rate
+// limit is spent (429), or one on a camera (PaintedFrames).
+enum class Served { kFull, kEmptyBase, kSpent, kCamera };
 
 // One documented (method, path, status) and a real request that gets it.
 // Write cases send `body` as application/json (these servers have no token).
@@ -115,6 +116,9 @@ const std::vector<Case>& Cases() {
       {"/api/v1/jobs/{job_id}", "200", "/api/v1/jobs/1"},
       {"/api/v1/jobs/{job_id}", "400", "/api/v1/jobs/abc"},
       {"/api/v1/jobs/{job_id}", "404", "/api/v1/jobs/99"},
+      {"/api/v1/camera.jpg", "200", "/api/v1/camera.jpg", Served::kCamera},
+      {"/api/v1/camera.jpg", "400", "/api/v1/camera.jpg?quality=5", Served::kCamera},
+      {"/api/v1/camera.jpg", "503", "/api/v1/camera.jpg"},
       {"/metrics", "200", "/metrics"},
       {"/metrics", "400", "/metrics?format=json"},
       {"/api/v1/stream", "400", "/api/v1/stream"},
@@ -144,6 +148,9 @@ class OpenApiConformanceTest : public ::testing::Test {
     empty.db_path = empty.conceptnet_db = empty_base_.db();
     empty.models_dir.clear();
     ASSERT_TRUE(empty_base_.Start(std::make_unique<ScriptedDetections>(), empty, clock_).ok());
+    pipeline::EngineOptions camera;
+    camera.playback = options.playback;
+    ASSERT_TRUE(camera_.Start(std::make_unique<PaintedFrames>(), camera, clock_).ok());
 
     // A second server on the full engine whose one token per client is gone
     // after the first request (and refills in about 11 days).
@@ -165,6 +172,7 @@ class OpenApiConformanceTest : public ::testing::Test {
                                    const std::string& body = "") {
     const std::uint16_t port = served == Served::kFull        ? full_.port()
                                : served == Served::kEmptyBase ? empty_base_.port()
+                               : served == Served::kCamera    ? camera_.port()
                                                               : spent_->port();
     client::Client client("127.0.0.1", port);
     if (method == "GET") return client.Get(target);
@@ -175,6 +183,7 @@ class OpenApiConformanceTest : public ::testing::Test {
   SystemClock clock_;  // health's uptime_s is against the system clock
   ServedEngine full_{"api_openapi_full"};
   ServedEngine empty_base_{"api_openapi_empty"};
+  ServedEngine camera_{"api_openapi_camera"};
   std::unique_ptr<Server> spent_;
   json doc_ = ReadDocument();
   testing::JsonSchemaValidator validator_{doc_};
@@ -239,7 +248,7 @@ TEST_F(OpenApiConformanceTest, RealResponsesMatchTheDocumentedSchemas) {
     Result<client::Response> r = Request(c.served, c.target, c.method, c.body);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_EQ(std::to_string(r->status), c.status) << r->body;
-    // The documented media type; /metrics' 200 is Prometheus text, the rest JSON.
+    // The documented media type; /metrics' 200 is Prometheus text, camera.jpg's a JPEG, the rest JSON.
     const std::string media = response["content"].begin().key();
     EXPECT_EQ(r->headers.at("content-type"), media);
     if (media != "application/json") {

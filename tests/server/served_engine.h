@@ -41,6 +41,29 @@ class ScriptedDetections final : public sensor::FrameSource {
   int next_ = 0;
 };
 
+// 5 organized 32x24 frames at 10 Hz with a colour gradient and no depth: a
+// camera that sees nothing, for the camera image (no percepts, no anchors).
+class PaintedFrames final : public sensor::FrameSource {
+ public:
+  Status Open() override { return OkStatus(); }
+  Result<Frame> Next() override {
+    if (next_ >= 5) return OutOfRangeError("end");
+    Frame f = Frame::Organized(32, 24, Intrinsics{});
+    f.sequence = next_;
+    f.stamp = TimeFromSeconds(next_ * 0.1);
+    for (int v = 0; v < f.height; ++v)
+      for (int u = 0; u < f.width; ++u)
+        f.colors[static_cast<std::size_t>(v) * f.width + u] = {static_cast<std::uint8_t>(8 * u),
+                                                               static_cast<std::uint8_t>(10 * v), 128};
+    ++next_;
+    return f;
+  }
+  std::string description() const override { return "painted"; }
+
+ private:
+  int next_ = 0;
+};
+
 // A small LSTM fitted briefly on random 12-wide (pos+vel) sequences: the
 // plumbing is under test here, not the model (tests/engine/learning).
 inline std::shared_ptr<const learning::LoadedModel> SmallActionModel() {

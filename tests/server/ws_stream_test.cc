@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "anchoring/client/client.h"
+#include "stream_client.h"
 
 namespace anchoring::server {
 namespace {
@@ -73,56 +74,6 @@ class GatedSource final : public sensor::FrameSource {
   std::condition_variable changed_;
   int next_ = 0, released_ = 0;
   bool finished_ = false;
-};
-
-// A blocking WebSocket client; every read gives up after 5 s (SO_RCVTIMEO),
-// so a missing message fails the test instead of hanging it.
-class StreamClient {
- public:
-  explicit StreamClient(std::uint16_t port, int receive_buffer = 0) : ws_(ioc_) {
-    net::ip::tcp::socket& socket = ws_.next_layer();
-    socket.open(net::ip::tcp::v4());
-    if (receive_buffer > 0) socket.set_option(net::socket_base::receive_buffer_size(receive_buffer));
-    timeval tv{5, 0};
-    ::setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    socket.connect({net::ip::make_address("127.0.0.1"), port});
-    ws_.handshake("127.0.0.1", "/api/v1/stream");
-  }
-  json Read() {
-    beast::flat_buffer buffer;
-    beast::error_code ec;
-    ws_.read(buffer, ec);
-    if (ec) {
-      ADD_FAILURE() << "read: " << ec.message();
-      return json();
-    }
-    return json::parse(beast::buffers_to_string(buffer.data()));
-  }
-  // The next message whose type is not "stats" (sent once a second, whenever);
-  // null, and a failure, after 5 stats in a row.
-  json ReadEvent() {
-    for (int stats = 0; stats < 5; ++stats) {
-      json m = Read();
-      if (m.is_null() || m["type"] != "stats") return m;
-    }
-    ADD_FAILURE() << "only stats for 5 s";
-    return json();
-  }
-  void Write(const std::string& text, bool binary = false) {
-    ws_.binary(binary);
-    ws_.write(net::buffer(text));
-  }
-  // The error a bad message gets, without its request id.
-  json ErrorFor(const std::string& text, bool binary = false) {
-    Write(text, binary);
-    json m = ReadEvent();
-    if (m.contains("error")) m["error"].erase("request_id");
-    return m;
-  }
-
- private:
-  net::io_context ioc_;
-  websocket::stream<net::ip::tcp::socket> ws_;
 };
 
 json BadMessage(const std::string& message, const std::string& field) {
@@ -293,7 +244,7 @@ TEST_F(StreamTest, BadMessagesGetAnErrorAndTheConnectionStays) {
   EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","types":["stats","anchor.eaten"]})"),
             BadMessage("'anchor.eaten' is not a message type; use anchor.acquired, anchor.reacquired, "
                        "anchor.tracked, anchor.lost, anchor.deleted, anchor.merged, anchor.relabelled, "
-                       "action.predicted, stats",
+                       "action.predicted, stats, camera",
                        "/types/1"));
   EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","anchors":["NOT AN ID"]})"),
             BadMessage("'NOT AN ID' is not an anchor id (such as coffee-mug-1)", "/anchors/0"));
@@ -307,7 +258,7 @@ TEST_F(StreamTest, BadMessagesGetAnErrorAndTheConnectionStays) {
   EXPECT_EQ(ws.ErrorFor(R"({"type":"subscribe","types":[7]})"),
             BadMessage("a number is not a message type; use anchor.acquired, anchor.reacquired, "
                        "anchor.tracked, anchor.lost, anchor.deleted, anchor.merged, anchor.relabelled, "
-                       "action.predicted, stats",
+                       "action.predicted, stats, camera",
                        "/types/0"));
   EXPECT_EQ(ws.ErrorFor("{}", /*binary=*/true),
             BadMessage("the stream takes JSON text messages, not binary ones", "/"));

@@ -25,6 +25,7 @@ Anchorer::Anchorer(AnchorerOptions options, std::vector<std::unique_ptr<Volatile
 
 void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, AnchorDelta& delta) {
   ++anchor.observations;
+  delta.bindings.push_back({anchor.anchor_id, percept.index});
   anchor.last_seen = stamp;
   anchor.lifespan_left = options_.lifespan;
   anchor.state = AnchorState::kActive;

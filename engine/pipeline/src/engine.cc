@@ -429,6 +429,7 @@ void Engine::Run(std::stop_token stop) {
     for (anchors::AnchorEvent& e : RecognizeActions(percepts, *snapshot)) delta.events.push_back(std::move(e));
     std::vector<anchors::AnchorDelta> repairs = RepairAnchors(percepts);
     if (!repairs.empty()) snapshot = anchorer_.snapshot();
+    std::shared_ptr<CameraView> camera = MakeCameraView(*frame, percepts, delta, repairs, *snapshot);
     // Copied for the subscribers before the store takes the deltas.
     EngineEvent published;
     bool publish = false;
@@ -466,6 +467,7 @@ void Engine::Run(std::stop_token stop) {
       snapshot_ = snapshot;
     }
     std::unique_lock lock(mutex_);
+    if (percepts.table_plane) status_.table_plane = percepts.table_plane;
     status_.percepts = percepts.percepts.size();
     status_.anchors = snapshot->anchors.size();
     status_.live_actions = actions()->live.size();
@@ -479,11 +481,19 @@ void Engine::Run(std::stop_token stop) {
     arrivals_.push_back(now);
     while (!arrivals_.empty() && now - arrivals_.front() > kRateWindow) arrivals_.pop_front();
     changed_.notify_all();
+    camera->frame = status_.frames_received;
     if (publish) {
       published.frame = status_.frames_received;
       published.perception_ms = status_.perception_ms;
       published.anchoring_ms = status_.anchoring_ms;
-      lock.unlock();
+    }
+    lock.unlock();
+    {
+      std::lock_guard camera_lock(snapshot_mutex_);
+      camera_ = camera;
+    }
+    if (publish) {
+      published.camera = std::move(camera);
       Publish(std::move(published));
     }
   }
@@ -525,7 +535,42 @@ EngineStatus Engine::status() const {
   std::lock_guard lock(mutex_);
   EngineStatus copy = status_;
   copy.frame_rate = FrameRateLocked();
+  if (!arrivals_.empty())
+    copy.last_frame_age_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - arrivals_.back()).count();
   return copy;
+}
+
+std::shared_ptr<const CameraView> Engine::camera() const {
+  std::lock_guard lock(snapshot_mutex_);
+  return camera_;
+}
+
+std::shared_ptr<CameraView> Engine::MakeCameraView(Frame& frame, const PerceptSet& percepts,
+                                                   const anchors::AnchorDelta& delta,
+                                                   const std::vector<anchors::AnchorDelta>& repairs,
+                                                   const anchors::AnchorSet& anchors) {
+  auto view = std::make_shared<CameraView>();
+  view->stamp = percepts.stamp;
+  view->width = frame.width;
+  view->height = frame.height;
+  view->pixels = std::move(frame.colors);  // the frame is done with: perception has run
+  // A fragment the feedback merged this frame shows under the anchor it joined.
+  std::map<AnchorId, AnchorId> merged;
+  for (const anchors::AnchorDelta& d : repairs)
+    for (const anchors::AnchorEvent& e : d.events)
+      if (e.kind == anchors::EventKind::kMerge)
+        if (const auto into = e.details.find("into"); into != e.details.end()) merged[e.anchor_id] = AnchorId(into->second);
+  for (const anchors::AnchorDelta::Binding& b : delta.bindings) {
+    if (b.percept.value() >= percepts.percepts.size()) continue;
+    AnchorId id = b.anchor_id;
+    if (const auto it = merged.find(id); it != merged.end()) id = it->second;
+    const anchors::Anchor* a = anchors.Find(id);
+    if (!a) continue;
+    view->boxes.push_back({id, a->category, percepts.percepts[b.percept.value()].image_box});
+  }
+  std::sort(view->boxes.begin(), view->boxes.end(),
+            [](const CameraView::Box& x, const CameraView::Box& y) { return x.anchor_id < y.anchor_id; });
+  return view;
 }
 
 std::shared_ptr<const anchors::AnchorSet> Engine::anchors() const {

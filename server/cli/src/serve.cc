@@ -95,6 +95,10 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   }
   c.server.rate_limit = vm["rate-limit"].as<double>();
   c.server.rate_burst = vm["rate-burst"].as<double>();
+  c.server.web_root = vm["web-root"].as<std::string>();
+  if (!c.server.web_root.empty() && !std::filesystem::is_directory(c.server.web_root))
+    return InvalidArgumentError("--web-root '" + c.server.web_root +
+                                "' is not a folder (the dashboard's files, web/ in the source tree; '' serves none)");
   ANCHORING_RETURN_IF_ERROR(server::CheckServerOptions(c.server));  // before the long start-up
   c.data_dir = vm.count("data-dir") ? vm["data-dir"].as<std::string>() : DefaultDataDir();
   c.db = vm.count("db") ? vm["db"].as<std::string>() : c.data_dir + "/anchord.db";
@@ -155,6 +159,8 @@ po::options_description ServeFlags() {
       ("rate-limit", po::value<double>()->default_value(50),
        "requests per second per client address not on loopback; 0 turns the limit off (429 with Retry-After beyond)")
       ("rate-burst", po::value<double>()->default_value(100), "requests at once per client address")
+      ("web-root", po::value<std::string>()->default_value(ANCHORING_WEB_ROOT),
+       "the web dashboard's folder, served at / ('' serves none)")
       ("data-dir", po::value<std::string>(), "where anchord keeps its files (default $XDG_DATA_HOME/anchord)")
       ("db", po::value<std::string>(), "the SQLite history database (default DATA_DIR/anchord.db; '' keeps none)")
       ("log-level", po::value<std::string>()->default_value("info"), "debug, info, warning or error")

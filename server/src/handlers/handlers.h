@@ -10,6 +10,7 @@
 
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/server/server.h"
+#include "camera_jpeg.h"
 #include "metrics.h"
 #include "router.h"
 
@@ -81,6 +82,9 @@ Result<Reply> GetMetrics(const ApiRequest& request, const pipeline::Engine& engi
 std::string MetricsText(const pipeline::EngineStatus& status, const MetricsSnapshot& metrics);
 /// GET /api/v1/stream without an upgrade: 400 FAILED_PRECONDITION naming the Upgrade header.
 Result<nlohmann::json> GetStreamWithoutUpgrade(const ApiRequest& request);
+/// GET /api/v1/camera.jpg: the last frame's image (image/jpeg; X-Anchord-Frame, X-Anchord-Stamp);
+/// 503 before the first frame and for sources without pixels.
+Result<Reply> GetCameraJpeg(const ApiRequest& request, const pipeline::Engine& engine, CameraJpeg& jpeg);
 /// GET /api/v1/openapi.json: the OpenAPI 3.1 document of this API.
 Result<nlohmann::json> GetOpenApi(const ApiRequest& request);
 /// schema/api/openapi.json's text, embedded at build time (generated openapi_document.cc).
@@ -88,8 +92,11 @@ const std::string& OpenApiDocument();
 
 /// Registers every route of the API on `router`.
 void AddRoutes(Router& router, pipeline::Engine& engine, const ServerOptions& options);
-/// Registers /metrics and the stream's plain-HTTP answer (they need the server's metrics).
-void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics);
+/// Registers /metrics, the stream's plain-HTTP answer and the camera image
+/// (they share the server's metrics and JPEG cache with the stream), and the
+/// dashboard's static files from `web_root` (static_files.h) when it is set.
+void AddServiceRoutes(Router& router, const pipeline::Engine& engine, const Metrics& metrics, CameraJpeg& jpeg,
+                      const std::string& web_root);
 
 }  // namespace anchoring::server
 

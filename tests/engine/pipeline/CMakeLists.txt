@@ -6,3 +6,4 @@ anchoring_add_test(pipeline_action_dataset_test SRCS action_dataset_test.cc DEPS
 anchoring_add_test(pipeline_real_actions_test SRCS real_actions_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_planner_test SRCS planner_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_training_jobs_test SRCS training_jobs_test.cc DEPS anchoring::pipeline LABEL unit)
+anchoring_add_test(pipeline_camera_view_test SRCS camera_view_test.cc DEPS anchoring::pipeline LABEL unit)

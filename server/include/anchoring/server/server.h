@@ -49,6 +49,9 @@ struct ServerOptions {
   /// backlog reaches the queue at once.
   int stream_send_buffer = 0;
   std::string version = "0.0.0";
+  /// The dashboard's folder (doc_root), served at / for GET requests that
+  /// no API route matches (static_files.h); empty serves no files.
+  std::string web_root;
 };
 
 /// The checks Server::Start makes before it binds, for callers that want to

@@ -95,6 +95,14 @@ struct AnchorDelta {
   };
   std::vector<NewSample> samples;
   std::vector<Anchor> changed;  // without their in-memory series, to keep the delta small
+  /// Which percept each observed anchor was bound to in this update (acquire,
+  /// re-acquire, track), for views that draw a percept under its anchor's
+  /// symbol (the dashboard's camera boxes). Not stored.
+  struct Binding {
+    AnchorId anchor_id;
+    PerceptIndex percept;
+  };
+  std::vector<Binding> bindings;
   bool empty() const { return events.empty() && samples.empty(); }
 };
 

@@ -148,6 +148,29 @@ struct EngineStatus {
   std::string db_path;             // "" without history
   ActionModelState action_model = ActionModelState::kNone;
   std::size_t live_actions = 0;
+  /// Seconds since the last frame arrived (steady clock, whatever the
+  /// frames' stamps say); nullopt before the first. A camera that stopped
+  /// sending shows here before its source reports a failure.
+  std::optional<double> last_frame_age_s;
+  /// The last table found, n . p + d = 0 in the camera frame, n pointing up
+  /// (PerceptSet::table_plane); nullopt while none has been seen.
+  std::optional<Eigen::Vector4f> table_plane;
+};
+
+/// The last frame's colour image, with each anchor's 2D box in it: the
+/// dashboard's camera view. Immutable once published, shared across threads.
+struct CameraView {
+  std::uint64_t frame = 0;  // frames_received after this frame
+  Time stamp{};
+  int width = 0;
+  int height = 0;
+  std::vector<Rgb8> pixels;  // row-major; empty when the source gives none (external detections)
+  struct Box {
+    AnchorId anchor_id;
+    std::string category;  // the anchor's, after this frame
+    ImageBox box;          // the bound percept's (Percept::image_box)
+  };
+  std::vector<Box> boxes;  // one per anchor observed in this frame, by anchor id
 };
 
 /// One frame's outcome, handed to subscribers (Engine::Subscribe) on the
@@ -163,6 +186,7 @@ struct EngineEvent {
   /// Anchors this frame removed (deleted, or merged into another), as they
   /// were when removed: they are no longer in `anchors`.
   std::vector<anchors::Anchor> removed;
+  std::shared_ptr<const CameraView> camera;
   double perception_ms = 0.0;
   double anchoring_ms = 0.0;
 };
@@ -198,6 +222,8 @@ class Engine {
   std::shared_ptr<const anchors::AnchorSet> anchors() const;
   /// The online action recognition now: an immutable snapshot.
   std::shared_ptr<const ActionsSnapshot> actions() const;
+  /// The last frame's image and boxes; null before the first frame.
+  std::shared_ptr<const CameraView> camera() const;
   /// One anchor: from the live snapshot, else (deleted ones) from the history.
   /// kNotFound when no anchor ever had that id.
   Result<history::AnchorRecord> FindAnchor(const AnchorId& id) const;
@@ -286,6 +312,12 @@ class Engine {
   /// events (kAction) for the history.
   std::vector<anchors::AnchorEvent> RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set);
   double FrameRateLocked() const;
+  /// After the frame's anchoring and repairs: its image (moved out of
+  /// `frame`) and a box per anchor observed in it.
+  static std::shared_ptr<CameraView> MakeCameraView(Frame& frame, const PerceptSet& percepts,
+                                                    const anchors::AnchorDelta& delta,
+                                                    const std::vector<anchors::AnchorDelta>& repairs,
+                                                    const anchors::AnchorSet& anchors);
 
   EngineOptions options_;
   Clock& clock_;
@@ -295,8 +327,9 @@ class Engine {
   Status ConceptNetReady() const;
   perception::Perceiver perceiver_;        // pipeline thread only
   anchors::Anchorer anchorer_;             // pipeline thread only
-  mutable std::mutex snapshot_mutex_;      // guards snapshot_ (the pointer, not the set)
+  mutable std::mutex snapshot_mutex_;      // guards snapshot_ and camera_ (the pointers, not their values)
   std::shared_ptr<const anchors::AnchorSet> snapshot_;
+  std::shared_ptr<const CameraView> camera_;
   mutable std::mutex mutex_;  // guards status_ and arrivals_
   mutable std::condition_variable_any changed_;
   EngineStatus status_;

@@ -1,0 +1,78 @@
+#include "static_files.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace anchoring::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::uintmax_t kMaxFileBytes = 16u << 20;
+
+// Same origin only: the dashboard's own scripts, styles, images (data: and
+// blob: for the camera view) and its own API and stream.
+constexpr const char* kContentSecurityPolicy =
+    "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
+    "connect-src 'self' ws: wss:; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
+
+Status NotFound(const std::string& path, const std::string& why) {
+  return NotFoundError("no file for " + path + (why.empty() ? "" : ": " + why)).WithDetail("path", path);
+}
+
+}  // namespace
+
+std::string MediaTypeOf(std::string_view name) {
+  const auto dot = name.rfind('.');
+  const std::string_view ext = dot == std::string_view::npos ? std::string_view() : name.substr(dot + 1);
+  if (ext == "html" || ext == "htm") return "text/html; charset=utf-8";
+  if (ext == "js" || ext == "mjs") return "text/javascript; charset=utf-8";
+  if (ext == "css") return "text/css; charset=utf-8";
+  if (ext == "json" || ext == "map") return "application/json";
+  if (ext == "svg") return "image/svg+xml";
+  if (ext == "png") return "image/png";
+  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
+  if (ext == "ico") return "image/vnd.microsoft.icon";
+  if (ext == "webmanifest") return "application/manifest+json";
+  if (ext == "txt" || ext == "md") return "text/plain; charset=utf-8";
+  return "application/octet-stream";
+}
+
+Result<Reply> ServeStaticFile(const ApiRequest& request, const std::string& doc_root) {
+  const std::string& path = request.path;
+  std::string relative = path == "/" ? "index.html" : path.substr(1);
+  if (!relative.empty() && relative.back() == '/') relative += "index.html";
+  // ParseTarget has refused "..", NUL and bad UTF-8 already; dotfiles and
+  // backslashes are refused here.
+  if (path.empty() || path.front() != '/' || relative.find('\\') != std::string::npos) return NotFound(path, "");
+  for (std::size_t start = 0; start <= relative.size();) {
+    const std::size_t end = std::min(relative.find('/', start), relative.size());
+    if (end == start || relative[start] == '.') return NotFound(path, "");
+    start = end + 1;
+  }
+  std::error_code ec;
+  const fs::path root = fs::canonical(doc_root, ec);
+  if (ec) return NotFound(path, "the dashboard's folder " + doc_root + " is missing (anchord serve --web-root DIR)");
+  const fs::path file = fs::canonical(root / relative, ec);
+  if (ec) return NotFound(path, "");
+  // Inside the root after symlinks: root is a prefix of file, component-wise.
+  const auto [r, f] = std::mismatch(root.begin(), root.end(), file.begin(), file.end());
+  if (r != root.end() || !fs::is_regular_file(file, ec)) return NotFound(path, "");
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec || size > kMaxFileBytes) return NotFound(path, "");
+  std::ifstream in(file, std::ios::binary);
+  if (!in.is_open()) return NotFound(path, "");
+  std::ostringstream bytes;
+  if (size > 0) bytes << in.rdbuf();
+  Reply reply;
+  reply.text = std::move(bytes).str();
+  reply.content_type = MediaTypeOf(file.filename().string());
+  reply.headers = {{"Cache-Control", "no-cache"},
+                   {"X-Content-Type-Options", "nosniff"},
+                   {"Content-Security-Policy", kContentSecurityPolicy}};
+  return reply;
+}
+
+}  // namespace anchoring::server

@@ -1,4 +1,4 @@
-# Tests mirror the source tree. Labels: unit, api, smoke (and slow).
+# Tests mirror the source tree. Labels: unit, api, smoke, browser (and slow).
 # Tests that read ../shared/data skip, saying so, when it is absent.
 add_subdirectory(testing)
 add_subdirectory(engine/core)
@@ -14,3 +14,4 @@ add_subdirectory(engine/pipeline)
 add_subdirectory(server)
 add_subdirectory(schema)
 add_subdirectory(smoke)
+add_subdirectory(browser)

@@ -224,68 +224,79 @@ async function run() {
   check(boxIds.some((id) => restNow.has(id)), `no camera box names an anchor of /api/v1/anchors: ${JSON.stringify(boxIds)}`);
   console.log(`ok: camera ok, ${boxIds.length} boxes`);
 
-  // (c) the map moves: sample the markers between two REST reads, until an
-  // object (not a hand) has moved >= 2 cm on the map; check every marker is
-  // an anchor, and every pair's distance on the map matches the REST
-  // positions' distance on the table plane.
+  // (c) the map moves: sample the markers, between two REST reads, until an
+  // object (not a hand) has moved >= 2 cm on the map. Every marker must be an
+  // anchor, and the distances between markers must be the REST positions'
+  // distances on the table plane: between two anchors that REST shows still
+  // over the last LAG s, and between a still one and a moving one at one of
+  // the moving one's REST positions of the last LAG s (the page draws the
+  // stream a little later than REST answers, and throttles its drawing).
   step('the map moves with the objects');
+  const LAG = 2000;
   const samples = [];
+  const restLog = [];  // {at, byId}
   const firstSeen = new Map();
   let moved = null;
-  let pairsChecked = 0;
-  let worstPair = { err: 0 };
+  const counts = { still: 0, moving: 0, movedAnchor: 0 };
+  let worst = { err: 0 };
+  const mapDist = (A, B) => Math.hypot(A.x - B.x, A.y - B.y);
   for (const end = Date.now() + 20000; Date.now() < end; await sleep(150)) {
     const before = await anchorsById();
+    restLog.push({ at: Date.now(), byId: before });
     const markers = await page.$$eval('#map g.anchor', (els) => els.map((e) => ({
       id: e.dataset.anchorId, x: Number(e.dataset.x), y: Number(e.dataset.y), hasTrail: !!e.querySelector('polyline.trail') })));
     const after = await anchorsById();
-    const table = await probe.evaluate(() => window.table);
     const at = Date.now();
+    restLog.push({ at, byId: after });
+    const table = await probe.evaluate(() => window.table);
     samples.push({ at, markers });
     check(markers.length > 0, 'no anchor on the map (#map g.anchor)');
     for (const m of markers) {
       check(Number.isFinite(m.x) && Number.isFinite(m.y), `map marker ${m.id} has data-x/data-y '${m.x}', '${m.y}'`);
-      check(before.has(m.id) || after.has(m.id), `map marker ${m.id} is not in /api/v1/anchors`);
-      if (!firstSeen.has(m.id)) firstSeen.set(m.id, { ...m, at });
+      const a = after.get(m.id) ?? before.get(m.id);
+      check(a, `map marker ${m.id} is not in /api/v1/anchors`);
+      if (!firstSeen.has(m.id)) firstSeen.set(m.id, { ...m, at, rest: a.position });
       const f = firstSeen.get(m.id);
       const d = Math.hypot(m.x - f.x, m.y - f.y);
-      const a = after.get(m.id) ?? before.get(m.id);
-      if (a.category !== 'hand' && d >= 0.02 && !moved) {
-        const restFirst = f.rest;
-        moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, restFirst, restNow: a.position };
-      }
-      if (!f.rest && a.position) f.rest = a.position;
+      if (a.category !== 'hand' && d >= 0.02 && !moved)
+        moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, restFirst: f.rest, restNow: a.position };
     }
-    // Pairwise distances: the REST uncertainty of each anchor is how far it
-    // moved between the two reads around the map's.
-    const here = markers.filter((m) => before.get(m.id)?.position && after.get(m.id)?.position);
-    for (let i = 0; i < here.length; i++) {
-      for (let j = i + 1; j < here.length; j++) {
-        const A = here[i], B = here[j];
-        const [a1, a2, b1, b2] = [before.get(A.id).position, after.get(A.id).position, before.get(B.id).position, after.get(B.id).position];
-        const mid = (p, q) => ({ x: (p.x + q.x) / 2, y: (p.y + q.y) / 2, z: (p.z + q.z) / 2 });
-        const expected = planar(mid(a1, a2), mid(b1, b2), table);
-        const got = Math.hypot(A.x - B.x, A.y - B.y);
-        const tol = 0.02 + dist3(a1, a2) + dist3(b1, b2);
-        const err = Math.abs(got - expected);
-        if (err > worstPair.err) worstPair = { err, a: A.id, b: B.id, got, expected };
-        check(err <= tol, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m, the REST positions' on the ` +
-                          `${table ? 'table plane' : '(x, z) plane'} ${expected.toFixed(3)} m (tolerance ${tol.toFixed(3)})`);
-        pairsChecked++;
+    // REST positions of the last LAG ms, per anchor; still = within 5 mm.
+    const recent = restLog.filter((r) => r.at >= at - LAG);
+    if (restLog[0].at > at - LAG) continue;  // not LAG ms of REST yet
+    const track = (id) => recent.map((r) => r.byId.get(id)?.position).filter(Boolean);
+    const isStill = (ps) => ps.length === recent.length && ps.every((p) => dist3(p, ps[0]) < 0.005);
+    const here = markers.map((m) => ({ ...m, track: track(m.id) })).filter((m) => m.track.length > 0);
+    for (const A of here) {
+      for (const B of here) {
+        const [sA, sB] = [isStill(A.track), isStill(B.track)];
+        if (A === B || !sB || (sA && A.id > B.id)) continue;  // B is a still reference; still pairs once
+        const got = mapDist(A, B);
+        const expected = (sA ? [A.track.at(-1)] : A.track).map((p) => planar(p, B.track.at(-1), table));
+        const best = expected.reduce((x, y) => (Math.abs(got - y) < Math.abs(got - x) ? y : x));
+        const err = Math.abs(got - best);
+        if (err > worst.err) worst = { err, a: A.id, b: B.id };
+        check(err <= 0.02, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
+                           `${table ? 'table plane' : '(x, z) plane'} ${sA ? 'is' : 'was at best, over the last 2 s,'} ${best.toFixed(3)} m ` +
+                           `(tolerance 0.020; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)`);
+        if (sA) counts.still++; else counts.moving++;
+        if (moved && A.id === moved.id) counts.movedAnchor++;
       }
     }
-    if (moved && samples.length >= 5 && pairsChecked > 0) break;
+    if (moved && counts.still > 0 && counts.movedAnchor > 0) break;
   }
   check(moved, `no object (other than a hand) moved 2 cm on the map in ${samples.length} samples over 20 s`);
-  check(pairsChecked > 0, 'fewer than two anchors on the map with REST positions: no distance to compare');
-  const restMoved = moved.restFirst ? dist3(moved.restFirst, moved.restNow) : NaN;
-  check(!(restMoved < 0.01), `${moved.id} moved ${moved.d.toFixed(3)} m on the map but ${restMoved.toFixed(3)} m in /api/v1/anchors`);
+  check(counts.still > 0, 'no two still anchors on the map with REST positions: no distance to compare');
+  check(counts.movedAnchor > 0, `the moving ${moved.id} was never compared with a still anchor`);
+  const restMoved = dist3(moved.restFirst, moved.restNow);
+  check(restMoved >= 0.01, `${moved.id} moved ${moved.d.toFixed(3)} m on the map but ${restMoved.toFixed(3)} m in /api/v1/anchors`);
   const table = await probe.evaluate(() => window.table);
   const trails = samples.at(-1).markers.filter((m) => m.hasTrail).length;
   console.log(`ok: ${moved.id} (${moved.category}) moved ${(moved.d * 100).toFixed(1)} cm on the map in ${moved.seconds.toFixed(1)} s ` +
-              `(${(restMoved * 100).toFixed(1)} cm in /api/v1/anchors); ${samples.length} samples, ${pairsChecked} pair distances ` +
-              `match REST on the ${table ? 'table plane' : '(x, z) plane (no table yet)'} (worst ${(worstPair.err * 100).toFixed(1)} cm, ` +
-              `${worstPair.a}-${worstPair.b}); ${trails} of ${samples.at(-1).markers.length} markers have a trail`);
+              `(${(restMoved * 100).toFixed(1)} cm in /api/v1/anchors); ${samples.length} samples; map distances match REST on the ` +
+              `${table ? 'table plane' : '(x, z) plane (no table yet)'} for ${counts.still} still pairs and ${counts.moving} ` +
+              `moving-to-still pairs (worst ${(worst.err * 100).toFixed(1)} cm, ${worst.a}-${worst.b}); ` +
+              `${trails} of ${samples.at(-1).markers.length} markers have a trail`);
 
   // (d) the sentence form.
   step('label what happened with the sentence form');

@@ -422,7 +422,7 @@ try {
   console.log(`FAIL: ${e instanceof Failure ? e.message : e.stack}`);
   if (consoleErrors.length && !(e instanceof Failure && e.message.includes('console errors')))
     console.log(`console errors so far:\n${summarize(consoleErrors)}`);
-  if (page) {
+  if (page && page.url() !== 'about:blank') {
     const png = path.join(artifacts, 'dashboard-failure.png');
     await page.screenshot({ path: png, fullPage: true }).then(() => console.log(`artifact: ${png}`), () => {});
   }

@@ -7,7 +7,8 @@
 set -u
 ANCHORD=$1 DIR=$2
 . "$(dirname "$0")/../smoke/lib.sh"
-[ -x /usr/bin/chromium ] || skip "/usr/bin/chromium is absent: Debian's chromium package could not be installed (see deploy/install-deps); the browser test skips"
+CHROMIUM=${ANCHORD_TEST_CHROMIUM:-/usr/bin/chromium}
+[ -x "$CHROMIUM" ] || skip "$CHROMIUM is absent: Debian's chromium package could not be installed (see deploy/install-deps); the browser test skips"
 mkdir -p "$DIR"
 log=$DIR/models.log
 start=$(date +%s)

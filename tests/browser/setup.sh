@@ -7,7 +7,8 @@
 set -u
 SRC=$1 PREFIX=$2
 skip() { echo "SKIP: $*"; exit 77; }
-[ -x /usr/bin/chromium ] || skip "/usr/bin/chromium is absent: Debian's chromium package could not be installed (see deploy/install-deps); the browser test skips"
+CHROMIUM=${ANCHORD_TEST_CHROMIUM:-/usr/bin/chromium}
+[ -x "$CHROMIUM" ] || skip "$CHROMIUM is absent: Debian's chromium package could not be installed (see deploy/install-deps); the browser test skips"
 command -v node >/dev/null || skip "node is not on PATH (deploy/install-deps could not install nodejs); the browser test skips"
 command -v npm >/dev/null || skip "npm is not on PATH (deploy/install-deps could not install npm); the browser test skips"
 major=$(node -p 'process.versions.node.split(".")[0]')

@@ -9,14 +9,16 @@ serve_on() {
   local log=$1; shift
   "$@" >"$log" 2>&1 &
   PID=$!
-  for _ in $(seq 100); do
+  # Up to 60 s: a fresh data folder trains the built-in classifier first
+  # (about 10 s on an idle machine, three times that on a busy one).
+  for _ in $(seq 600); do
     PORT=$(sed -n 's|.*serving http://[^:]*:\([0-9]*\)/.*|\1|p' "$log" | head -n1)
     [ -n "$PORT" ] && return 0
     kill -0 "$PID" 2>/dev/null || { cat "$log" >&2; fail "anchord exited before serving"; }
     sleep 0.1
   done
   cat "$log" >&2
-  fail "anchord did not start serving within 10 s"
+  fail "anchord did not start serving within 60 s"
 }
 
 # start_daemon LOG ARGS...: starts anchord serve on a free loopback port,

@@ -33,7 +33,8 @@ const $ = (id) => document.getElementById(id);
 const state = {
   conn: 'connecting',
   connMessage: 'connecting…',
-  now: null,          // the daemon's time: the latest stream t
+  now: null,          // the daemon's time: the latest frame message's t
+  wallNow: null,      // the daemon's wall clock: the latest stats t
   start: null,        // daemon start (health uptime_s) or the first stream t
   anchors: new Map(), // anchor_id -> the REST anchor, live
   lastEvent: new Map(), // anchor_id -> {type, t}: the last event other than tracked
@@ -54,6 +55,15 @@ const camera = new CameraView({ onSelect: select });
 const map = new MapView({ onSelect: select });
 const timeline = new Timeline({ onSelect: select });
 const detail = new Detail({
+  // Whether asking /api/v1/affordances can answer: null (ask), or why not.
+  conceptnetUnavailable: () => {
+    const h = state.health;
+    if (h && !h.conceptnet) return 'the daemon keeps no database, so it has no ConceptNet service';
+    if (h && h.conceptnet && h.conceptnet.offline && state.affordsKnown === false) {
+      return 'the offline ConceptNet base is empty (import it with anchord conceptnet import)';
+    }
+    return null;
+  },
   onHistory: (id, samples) => {
     state.historyTrails = new Map([[id, samples.slice(-TRAIL_S * 40)]]);
   },
@@ -72,8 +82,14 @@ const stream = new Stream({
 
 function handleMessage(m) {
   const t = Number(m.t);
-  if (Number.isFinite(t) && (state.now == null || t > state.now)) state.now = t;
-  if (state.start == null && Number.isFinite(t)) state.start = t;
+  // Frame messages carry the frame's stamp (the clock the history and the
+  // sentence windows use); `stats` carries the daemon's wall clock, which runs
+  // ahead when frames come slower than their stamps (the sim under load).
+  if (Number.isFinite(t)) {
+    if (m.type === 'stats') state.wallNow = t;
+    else if (state.now == null || t > state.now) state.now = t;
+    if (state.start == null && m.type !== 'stats') state.start = t;
+  }
   switch (m.type) {
     case 'snapshot':
       state.anchors = new Map();
@@ -144,7 +160,8 @@ async function pollHealth() {
   if (answer.ok && answer.body) {
     state.health = answer.body;
     const h = answer.body;
-    const ref = state.now ?? h.last_frame_stamp;
+    // uptime_s is on the wall clock: the daemon started at (wall now - uptime).
+    const ref = state.wallNow ?? h.last_frame_stamp;
     if (Number.isFinite(h.uptime_s) && Number.isFinite(ref)) state.start = ref - h.uptime_s;
     renderHeader();
   }
@@ -157,6 +174,10 @@ async function pollActions() {
   if (answer.ok && answer.body && state.now != null) {
     timeline.reconcile(answer.body.live || [], answer.body.finished || [], state.now);
     state.actionModel = answer.body.model;
+    // `affords` is null without an offline ConceptNet base: then the detail
+    // panel does not ask /affordances (it would be a 503 for every concept).
+    const live = answer.body.live || [];
+    if (live.length) state.affordsKnown = live.some((a) => a.affords && (a.affords.mover != null || a.affords.partner != null));
     scheduleRender();
   }
 }
@@ -268,9 +289,9 @@ $('sentence-form').addEventListener('submit', async (event) => {
   const toAgo = Number($('sentence-to').value);
   const showError = (message, field, words) => {
     result.dataset.state = 'error';
-    result.replaceChildren(el('b', {}, 'refused: '), message,
-      field ? el('span', { class: 'field' }, ` (field: ${field})`) : null,
-      words ? el('span', { class: 'field' }, ` words: ${Array.isArray(words) ? words.join(', ') : words}`) : null);
+    result.replaceChildren(el('b', {}, 'refused: '), message);
+    if (field) result.append(el('span', { class: 'field' }, ` (field: ${field})`));
+    if (words) result.append(el('span', { class: 'field' }, ` words: ${Array.isArray(words) ? words.join(', ') : words}`));
   };
   if (state.now == null) {
     showError('no time from the daemon yet (the stream is not connected)');
@@ -378,11 +399,13 @@ function anchorRow(id) {
   const state_ = el('span', { class: 'state' });
   const category = el('b', { class: 'category' });
   const dist = el('span', { class: 'dist-text' });
-  const age = el('span', { class: 'sub' });
-  const event = el('span', { class: 'sub' });
+  const age = el('span');
+  const event = el('span');
+  // Line 1: colour, id, state, category, distribution; line 2: age and last event.
   const node = el('div', { class: 'anchor-row', 'data-anchor-id': id, role: 'button', tabindex: '0' },
     el('span', { class: 'swatch', style: `background:${anchorColour(id)}` }),
-    el('span', { class: 'anchor-id mono' }, id), state_, category, dist, age, event);
+    el('span', { class: 'anchor-id mono' }, id), state_, category, dist,
+    el('span', { class: 'meta' }, age, ' · ', event));
   node.addEventListener('click', () => select(id));
   node.addEventListener('keydown', (e) => {
     if (e.key === 'Enter' || e.key === ' ') {

@@ -16,7 +16,9 @@ const PAD = { left: 44, right: 10, top: 10, bottom: 22 };
 const AXES = [['x', '#c0392b'], ['y', '#27ae60'], ['z', '#2c6fbb']];
 
 export class Detail {
-  constructor({ onHistory }) {
+  constructor({ onHistory, conceptnetUnavailable }) {
+    this.conceptnetUnavailable = conceptnetUnavailable;
+    this.conceptnetError = null;  // the first failure's message: not asked again until "ask again"
     this.root = document.getElementById('detail');
     this.onHistory = onHistory;  // (id, samples) -> the map uses them as the trail
     this.id = null;
@@ -29,6 +31,7 @@ export class Detail {
   select(id, at) {
     this.id = id;
     this.generation++;
+    this.evidenceKey = null;
     this.root.replaceChildren();
     if (!id) {
       this.root.removeAttribute('data-anchor-id');
@@ -172,7 +175,12 @@ export class Detail {
     if (!all.length) list.append(el('li', { class: 'sub' }, 'no events'));
     if (all.length > 60) list.append(el('li', { class: 'sub' }, `… and ${all.length - 60} older`));
     this.events.replaceChildren(list);
-    this.showEvidence(all.filter((e) => e.kind === 'relabel' || e.kind === 'merge'));
+    const evidence = all.filter((e) => e.kind === 'relabel' || e.kind === 'merge');
+    const key = evidence.map((e) => e.event_id).join(',');
+    if (key !== this.evidenceKey) {  // redraw (and ask ConceptNet) only for new events
+      this.evidenceKey = key;
+      this.showEvidence(evidence);
+    }
   }
 
   // The ConceptNet evidence behind each relabel and merge (paper 4.4): the
@@ -200,8 +208,22 @@ export class Detail {
       const d = e.details || {};
       const c = concept || (category && category.textContent) || '';
       if (!c || !d.action) continue;
+      // One failure (an empty offline base, upstream down) stops the asking:
+      // each failed request is a line in the browser console.
+      const why = this.conceptnetError || (this.conceptnetUnavailable && this.conceptnetUnavailable());
+      if (why) {
+        const again = el('button', { type: 'button', class: 'link' }, 'ask again');
+        again.addEventListener('click', () => {
+          this.conceptnetError = null;
+          this.evidence.clear();
+          this.showEvidence(events);
+        });
+        card.append(el('p', { class: 'sub' }, `no ConceptNet edges: ${why} `, again));
+        continue;
+      }
       const answer = await this.affordance(c, d.action);
       if (generation !== this.generation) return;
+      if (!answer.ok) this.conceptnetError = answer.message;
       card.append(affordanceView(c, d.action, answer));
     }
   }
@@ -209,11 +231,7 @@ export class Detail {
   affordance(concept, action) {
     const key = `${concept}|${action}`;
     if (!this.evidence.has(key)) {
-      const promise = get(`api/v1/affordances${query({ concept, action })}`).then((answer) => {
-        if (!answer.ok) this.evidence.delete(key);  // ask again next time (the base may be imported by then)
-        return answer;
-      });
-      this.evidence.set(key, promise);
+      this.evidence.set(key, get(`api/v1/affordances${query({ concept, action })}`));
     }
     return this.evidence.get(key);
   }

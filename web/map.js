@@ -6,7 +6,8 @@
 //   U = p.u,  V = p.v,  u = unit(e_x - (e_x.n) n),  v = n x u
 // (u: the camera's x axis laid on the table; v: away from the camera along the
 // table). Before a table is known, (U, V) = (x, z). The origin is the camera's
-// foot on the table, drawn as a small triangle; V grows upwards on screen.
+// foot on the table, drawn as a small triangle when in view; V grows upwards
+// on screen (the camera looks up the map).
 //
 // Each anchor is <g class="anchor" data-anchor-id data-x=U data-y=V> holding
 // its <polyline class="trail">, a marker and its symbol.
@@ -74,6 +75,9 @@ export class MapView {
     const sx = (u) => ox + u * scale;
     const sy = (v) => oy - v * scale;
     this.drawGrid(sx, sy);
+    // The camera's foot, when it is in view (the map fits the anchors, not the camera).
+    const inView = minU <= 0 && maxU >= 0 && minV <= 0 && maxV >= 0;
+    this.cameraMark.setAttribute('visibility', inView ? 'visible' : 'hidden');
     this.cameraMark.setAttribute('transform', `translate(${sx(0).toFixed(1)},${sy(0).toFixed(1)})`);
 
     const seen = new Set();
@@ -88,7 +92,8 @@ export class MapView {
       node.trail.setAttribute('points', trail.map(([tu, tv]) => `${sx(tu).toFixed(1)},${sy(tv).toFixed(1)}`).join(' '));
       setAttrs(node.marker, { cx: sx(u).toFixed(1), cy: sy(v).toFixed(1) });
       setAttrs(node.label, { x: (sx(u) + 7).toFixed(1), y: (sy(v) - 6).toFixed(1) });
-      setText(node.label, id);
+      // Labels for the active and the selected anchors only: lost ones would crowd the map.
+      setText(node.label, a.state === 'lost' && id !== selected ? '' : id);
       setText(node.title, `${id} (${a.category}, ${a.state}) U ${u.toFixed(2)} m, V ${v.toFixed(2)} m`);
     }
     for (const [id, node] of this.nodes) {
@@ -123,10 +128,13 @@ export class MapView {
     const add = (u, v) => {
       b = [Math.min(b[0], u), Math.max(b[1], u), Math.min(b[2], v), Math.max(b[3], v)];
     };
-    add(0, 0);  // keep the camera's foot in view
     for (const { u, v, trail } of items) {
       add(u, v);
       for (const [tu, tv] of trail) add(tu, tv);
+    }
+    if (!Number.isFinite(b[0])) {  // nothing to show: keep the last view, or 1 m in front of the camera
+      if (!this.bounds) this.bounds = [-0.5, 0.5, 0.5, 1.5];
+      return;
     }
     const step = 0.25;
     const want = [Math.floor(b[0] / step) * step - step / 2, Math.ceil(b[1] / step) * step + step / 2,

@@ -78,7 +78,7 @@ export function clamp(x, lo, hi) {
 // The top `n` categories of a distribution, best first: [[category, p], ...].
 export function topCategories(distribution, n = 3) {
   return Object.entries(distribution || {})
-    .filter(([, p]) => p > 0)
+    .filter(([, p]) => p >= 0.005)  // what would show as 0%
     .sort((a, b) => b[1] - a[1])
     .slice(0, n);
 }

@@ -98,9 +98,11 @@ function handleMessage(m) {
       for (const a of m.actions || []) timeline.update(a, t);
       for (const a of state.anchors.values()) addTrailPoint(a);
       pollActions();
+      pollHealth();
       break;
     case 'stats':
       state.stats = m;
+      state.statsAt = performance.now();
       if (m.frames_received !== state.framesReceived) {
         state.framesReceived = m.frames_received;
         state.framesSeenAt = performance.now();
@@ -155,9 +157,14 @@ function addTrailPoint(a) {
 }
 
 // ---- Polling (guarded; failures show in the page only) -------------------
+// Only while the stream is live: with the daemon down every fetch would fail
+// (and the browser logs each failed request); the stream's retries suffice.
+let healthTimer = null;
 async function pollHealth() {
-  const answer = await get('api/v1/health', 2500);
-  if (answer.ok && answer.body) {
+  clearTimeout(healthTimer);
+  healthTimer = null;
+  const answer = state.conn === 'live' ? await get('api/v1/health', 2500) : null;
+  if (answer && answer.ok && answer.body) {
     state.health = answer.body;
     const h = answer.body;
     // uptime_s is on the wall clock: the daemon started at (wall now - uptime).
@@ -165,7 +172,7 @@ async function pollHealth() {
     if (Number.isFinite(h.uptime_s) && Number.isFinite(ref)) state.start = ref - h.uptime_s;
     renderHeader();
   }
-  setTimeout(pollHealth, HEALTH_INTERVAL_MS);
+  if (!healthTimer) healthTimer = setTimeout(pollHealth, HEALTH_INTERVAL_MS);
 }
 
 async function pollActions() {
@@ -195,7 +202,7 @@ function select(id) {
 $('detail').addEventListener('deselect', () => select(null));
 
 setInterval(() => {
-  if (state.selected && state.mode === 'live' && state.now != null) detail.refresh(state.now, true);
+  if (state.selected && state.mode === 'live' && state.conn === 'live' && state.now != null) detail.refresh(state.now, true);
 }, DETAIL_INTERVAL_MS);
 
 // ---- Time slider (past mode) ----------------------------------------------
@@ -444,7 +451,10 @@ function renderCameraState() {
   const sourceState = (s && s.source_state) || (h && h.source_state);
   const sourceError = (s && s.source_error) || (h && h.source_error);
   let age = null;
-  if (s && 'last_frame_age_s' in s) age = s.last_frame_age_s;
+  if (s && 'last_frame_age_s' in s) {
+    // The age when the stats were sent, plus the time since they arrived.
+    age = s.last_frame_age_s == null ? null : s.last_frame_age_s + (performance.now() - state.statsAt) / 1000;
+  }
   else if (state.framesSeenAt) age = (performance.now() - state.framesSeenAt) / 1000 - 1;  // stats are 1 s apart
   if (state.conn !== 'live') message = 'camera unknown: daemon unreachable';
   else if (sourceState === 'failed') message = `camera down: source failed${sourceError ? `: ${sourceError}` : ''}`;

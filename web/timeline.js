@@ -104,7 +104,7 @@ export class Timeline {
     const partner = el('button', { type: 'button', class: 'link' });
     const status = el('span', { class: 'sub' });
     const bars = svg('svg', { class: 'bars', viewBox: `0 0 ${BAR_WIDTH} ${BAR_HEIGHT}`, preserveAspectRatio: 'none' });
-    for (const b of [mover, partner]) b.addEventListener('click', () => b.dataset.anchorId && this.onSelect(b.dataset.anchorId));
+    for (const b of [mover, partner]) b.addEventListener('click', () => b.dataset.anchor && this.onSelect(b.dataset.anchor));
     const node = el('div', { class: 'action-row', 'data-action-id': id },
       el('div', { class: 'action-label' }, el('span', { class: 'mono sub' }, `#${id}`), ' ', action, ' ', prob, ' ',
         mover, el('span', { class: 'sub' }, ' → '), partner, ' ', status),
@@ -133,7 +133,7 @@ export class Timeline {
 
 function setAnchor(button, id) {
   setText(button, id || '?');
-  if (id) button.dataset.anchorId = id;
+  if (id) button.dataset.anchor = id;  // not data-anchor-id: that marks the list's and map's anchors
   button.style.color = id ? anchorColour(id) : '';
 }
 

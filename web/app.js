@@ -429,6 +429,7 @@ function anchorRow(id) {
 function renderHeader() {
   const conn = $('conn');
   conn.dataset.state = state.conn;
+  document.body.dataset.conn = state.conn;  // style.css greys the last known values while down
   setText(conn, state.conn === 'live' ? 'live' : state.conn === 'down' ? state.connMessage : 'connecting…');
   const s = state.stats;
   const h = state.health;

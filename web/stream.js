@@ -2,7 +2,7 @@
 //
 // Connects, subscribes to the types the dashboard shows (camera is sent only
 // on request), hands every message to `onMessage`, and reconnects by itself
-// with backoff (0.5 s doubling to 5 s; back to 0.5 s once a message arrived).
+// with backoff (0.5 s doubling to 5 s; back to 0.5 s once a snapshot arrived).
 // A socket that says nothing for 5 s (stats come once a second) is taken as
 // dead and reopened. `onState` gets 'connecting' | 'live' | 'down' and a
 // human-readable reason.
@@ -61,10 +61,10 @@ export class Stream {
         return;  // the daemon sends only JSON text; ignore anything else
       }
       if (!message || typeof message.type !== 'string') return;
-      if (this.backoff !== MIN_BACKOFF_MS || message.type === 'snapshot') {
-        this.backoff = MIN_BACKOFF_MS;
+      if (message.type === 'snapshot') {
+        this.backoff = MIN_BACKOFF_MS;  // a working connection: the next failure retries fast again
+        this.onState('live', 'live');
       }
-      if (message.type === 'snapshot') this.onState('live', 'live');
       if (message.type === 'error') this.onSubscribeError(message);
       this.onMessage(message);
     };

@@ -217,8 +217,8 @@ function viewTime() {
 function onSlide() {
   const max = Number(slider.max);
   const value = Number(slider.value);
-  if (!(state.now != null) || value >= max - 0.25) {
-    goLive();
+  if (state.now == null || value >= max - 0.25) {  // the right end is live
+    if (state.mode !== 'live') goLive();
     return;
   }
   state.mode = 'past';

@@ -42,10 +42,12 @@ export class Timeline {
     });
     const last = entry.points[entry.points.length - 1];
     const at = Number.isFinite(Number(action.last)) ? Number(action.last) : t;
-    if (!last || at - last.t >= SAMPLE_S || last.action !== action.action) {
+    // A new bar when the reading changes (another action, or the probability
+    // by 3 points or more); else the last bar grows. Keeps ~tens of bars per
+    // row rather than 600 (10 Hz over 60 s).
+    const changed = !last || last.action !== action.action || Math.abs(last.p - entry.probability) >= 0.03;
+    if (changed && (!last || at - last.t >= SAMPLE_S || last.action !== action.action)) {
       entry.points.push({ t: at, action: action.action, p: entry.probability });
-    } else {
-      last.p = entry.probability;
     }
   }
 

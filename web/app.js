@@ -370,7 +370,10 @@ function render() {
 function renderAnchors(list, at, past) {
   const root = $('anchors');
   const visible = list.filter((a) => a.state !== 'deleted')
-    .sort((a, b) => (a.state === 'lost') - (b.state === 'lost') || a.anchor_id.localeCompare(b.anchor_id, undefined, { numeric: true }));
+    // Active ones by id, then the lost ones, most recently seen first.
+    .sort((a, b) => (a.state === 'lost') - (b.state === 'lost')
+      || (a.state === 'lost' ? b.last_seen - a.last_seen : 0)
+      || a.anchor_id.localeCompare(b.anchor_id, undefined, { numeric: true }));
   const active = visible.filter((a) => a.state === 'active').length;
   let info = `${active} active, ${visible.length - active} lost`;
   if (past) info = past.error ? `at ${clock(past.t)}: ${past.error}` : `at ${clock(past.t)}: ${info}`;

@@ -328,7 +328,7 @@ $('sentence-form').addEventListener('submit', async (event) => {
   }
   result.dataset.state = 'ok';
   result.dataset.episodeId = e.episode_id;
-  result.replaceChildren(el('b', {}, `episode ${e.episode_id}`), `: ${e.action}, ${clock(e.from)}–${clock(e.to)}`, bindings);
+  result.replaceChildren(el('b', {}, `episode ${e.episode_id}`), `: ${e.action}, ${clock(e.from)}–${clock(e.to)} `, bindings);
 });
 
 // ---- Token --------------------------------------------------------------

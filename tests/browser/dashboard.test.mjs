@@ -232,10 +232,16 @@ async function run() {
   // the moving one's REST positions of the last LAG s (the page draws the
   // stream a little later than REST answers, and throttles its drawing).
   step('the map moves with the objects');
+  // The page projects onto the table once the first stats message brings
+  // it ((x, z) before): start measuring after that switch, or it reads as motion.
+  for (const end = Date.now() + 3000; Date.now() < end && !(await probe.evaluate(() => window.table)); await sleep(100));
+  check(await probe.evaluate(() => window.table), 'no table plane in the stats messages within 3 s');
+  await sleep(500);
   const LAG = 2000;
   const samples = [];
   const restLog = [];  // {at, byId}
   const firstSeen = new Map();
+  const unknownSince = new Map();  // marker id -> when REST first lacked it
   let moved = null;
   const counts = { still: 0, moving: 0, movedAnchor: 0 };
   let worst = { err: 0 };
@@ -253,8 +259,16 @@ async function run() {
     check(markers.length > 0, 'no anchor on the map (#map g.anchor)');
     for (const m of markers) {
       check(Number.isFinite(m.x) && Number.isFinite(m.y), `map marker ${m.id} has data-x/data-y '${m.x}', '${m.y}'`);
+      // The page draws the stream a little after REST answers: an anchor
+      // deleted (or acquired) just now may be on one and not yet the other.
       const a = after.get(m.id) ?? before.get(m.id);
-      check(a, `map marker ${m.id} is not in /api/v1/anchors`);
+      if (!a) {
+        check(restLog.some((r) => r.at >= at - LAG && r.byId.has(m.id)) || (Date.now() - (unknownSince.get(m.id) ?? Date.now())) < LAG,
+              `map marker ${m.id} is not in /api/v1/anchors, nor was it in the last 2 s`);
+        if (!unknownSince.has(m.id)) unknownSince.set(m.id, at);
+        continue;
+      }
+      unknownSince.delete(m.id);
       if (!firstSeen.has(m.id)) firstSeen.set(m.id, { ...m, at, rest: a.position });
       const f = firstSeen.get(m.id);
       const d = Math.hypot(m.x - f.x, m.y - f.y);
@@ -275,10 +289,15 @@ async function run() {
         const expected = (sA ? [A.track.at(-1)] : A.track).map((p) => planar(p, B.track.at(-1), table));
         const best = expected.reduce((x, y) => (Math.abs(got - y) < Math.abs(got - x) ? y : x));
         const err = Math.abs(got - best);
-        if (err > worst.err) worst = { err, a: A.id, b: B.id };
-        check(err <= 0.02, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
+        // A moving anchor may be drawn anywhere between two REST reads: allow
+        // its largest step between consecutive reads (a hand moves ~5 cm in one).
+        let step = 0;
+        for (let i = 1; !sA && i < expected.length; ++i) step = Math.max(step, Math.abs(expected[i] - expected[i - 1]));
+        const tolerance = 0.02 + step;
+        if (err - step > worst.err) worst = { err: err - step, a: A.id, b: B.id };
+        check(err <= tolerance, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
                            `${table ? 'table plane' : '(x, z) plane'} ${sA ? 'is' : 'was at best, over the last 2 s,'} ${best.toFixed(3)} m ` +
-                           `(tolerance 0.020; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)`);
+                           `(tolerance ${tolerance.toFixed(3)}; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)`);
         if (sA) counts.still++; else counts.moving++;
         if (moved && A.id === moved.id) counts.movedAnchor++;
       }

@@ -20,4 +20,7 @@ add_test(NAME browser_dashboard
                  --anchord $<TARGET_FILE:anchord> --web-root ${PROJECT_SOURCE_DIR}/web
                  --models ${BROWSER_DIR}/cache/models --prefix ${BROWSER_DIR}/npm
                  --artifacts ${BROWSER_DIR}/artifacts)
-set_tests_properties(browser_dashboard PROPERTIES LABELS browser FIXTURES_REQUIRED browser SKIP_RETURN_CODE 77 TIMEOUT 180)
+# Alone (RUN_SERIAL): its "anchors within 3 s of start" is a latency a
+# user sees, measured on the machine as it is, not under ctest -j2's load.
+set_tests_properties(browser_dashboard PROPERTIES LABELS browser FIXTURES_REQUIRED browser SKIP_RETURN_CODE 77 TIMEOUT 180
+                     RUN_SERIAL TRUE)

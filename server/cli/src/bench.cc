@@ -121,6 +121,8 @@ po::options_description BenchFlags() {
       ("seconds", po::value<double>()->default_value(10), "api: seconds of each load")
       ("connections", po::value<int>()->default_value(4), "api: keep-alive HTTP connections")
       ("clients", po::value<int>()->default_value(50), "api: WebSocket stream clients (besides the stalled one)")
+      ("dashboards", po::value<int>()->default_value(3),
+       "api: stream clients subscribed as the web dashboard is (every type and camera images)")
       ("http-threads", po::value<int>()->default_value(1), "api: the server's threads")
       ("data", po::value<std::string>(), "learning: the data set (anchord dataset build); conceptnet: the offline base to import; api: an action model file (default: the cached built-in one)");
   return d;

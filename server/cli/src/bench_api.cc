@@ -13,6 +13,10 @@
 //           messages/s, whether the stalled client is still connected
 //           (GET /metrics), and the pipeline's frame rate without clients
 //           (the --seconds before they connect) and with them.
+//   dashboard --dashboards clients subscribed as web/ is (every type plus
+//           camera, the JPEG images) for --seconds: camera messages/s and
+//           KB per client, and the frame rate with them against the same
+//           frame rate without clients.
 // The cached built-in classifier and action model (or --data MODEL) are used
 // when `anchord models` has made them; otherwise perception runs without
 // categories and there is no recognition (the JSON says which).
@@ -155,7 +159,15 @@ class Reader : public std::enable_shared_from_this<Reader> {
     if (!ec) ws_.handshake("127.0.0.1", "/api/v1/stream", ec);
     return ec;
   }
+  /// Sends one client message (a subscribe) before reading starts.
+  beast::error_code Send(const std::string& text) {
+    beast::error_code ec;
+    ws_.write(net::buffer(text), ec);
+    return ec;
+  }
   void Start() { DoRead(); }
+  std::uint64_t camera_messages() const { return camera_messages_.load(); }
+  std::uint64_t camera_bytes() const { return camera_bytes_.load(); }
   std::uint64_t anchor_messages() const { return anchor_messages_.load(); }
   std::uint64_t messages() const { return messages_.load(); }
   std::uint64_t first_frame() const { return first_frame_.load(); }
@@ -179,6 +191,10 @@ class Reader : public std::enable_shared_from_this<Reader> {
     const auto data = buffer_.cdata();
     const std::string_view text(static_cast<const char*>(data.data()), data.size());
     ++messages_;
+    if (text.rfind("{\"type\":\"camera\"", 0) == 0) {
+      ++camera_messages_;
+      camera_bytes_ += text.size();
+    }
     if (text.rfind("{\"type\":\"anchor.", 0) == 0) {
       ++anchor_messages_;
       const std::size_t at = text.find("\"frame\":");
@@ -195,6 +211,7 @@ class Reader : public std::enable_shared_from_this<Reader> {
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
   std::atomic<std::uint64_t> anchor_messages_{0}, messages_{0}, first_frame_{0}, last_frame_{0};
+  std::atomic<std::uint64_t> camera_messages_{0}, camera_bytes_{0};
   std::atomic<bool> failed_{false};
 };
 
@@ -211,10 +228,12 @@ int RunApiBench(const po::variables_map& vm) {
   const double seconds = vm["seconds"].as<double>();
   const int connections = vm["connections"].as<int>();
   const int clients = vm["clients"].as<int>();
+  const int dashboards = vm["dashboards"].as<int>();
   const int http_threads = vm["http-threads"].as<int>();
   if (!(seconds >= 1 && seconds <= 600)) return UsageError("bench", "--seconds must be in [1, 600]");
   if (connections < 1 || connections > 256) return UsageError("bench", "--connections must be in [1, 256]");
   if (clients < 1 || clients > 1000) return UsageError("bench", "--clients must be in [1, 1000]");
+  if (dashboards < 1 || dashboards > 100) return UsageError("bench", "--dashboards must be in [1, 100]");
   if (http_threads < 1 || http_threads > 64) return UsageError("bench", "--http-threads must be in [1, 64]");
   SetLogLevel(LogLevel::kWarning);
 
@@ -284,8 +303,41 @@ int RunApiBench(const po::variables_map& vm) {
   const LoadResult health = HammerRoute(port, "/api/v1/health", connections, seconds, engine);
   const LoadResult anchors_load = HammerRoute(port, "/api/v1/anchors", connections, seconds, engine);
 
-  // Stream: the frame rate without clients, then with them.
+  // Stream: the frame rate without clients, then with dashboards, then with the readers.
   const double rate_without = MeasureFrameRate(engine, seconds);
+  nlohmann::ordered_json dashboard;
+  {
+    net::io_context dash_ioc;
+    std::vector<std::shared_ptr<Reader>> dash;
+    for (int i = 0; i < dashboards; ++i) {
+      auto r = std::make_shared<Reader>(dash_ioc);
+      if (r->Connect(port) || r->Send(R"({"type":"subscribe","types":["anchor.acquired","anchor.reacquired",)"
+                                      R"("anchor.tracked","anchor.lost","anchor.deleted","anchor.merged",)"
+                                      R"("anchor.relabelled","action.predicted","stats","camera"]})"))
+        continue;
+      r->Start();
+      dash.push_back(std::move(r));
+    }
+    std::thread dash_io([&dash_ioc] { dash_ioc.run(); });
+    const auto start = Steady::now();
+    const double rate_dash = MeasureFrameRate(engine, seconds);
+    const double elapsed = std::chrono::duration<double>(Steady::now() - start).count();
+    std::uint64_t cameras = 0, bytes = 0;
+    for (const auto& r : dash) {
+      cameras += r->camera_messages();
+      bytes += r->camera_bytes();
+      r->Close();
+    }
+    dash_ioc.stop();
+    dash_io.join();
+    const double per_client = dash.empty() ? 0 : static_cast<double>(cameras) / dash.size() / elapsed;
+    dashboard = {{"clients", dash.size()},
+                 {"camera_messages_per_s_per_client", Round(per_client, 10)},
+                 {"camera_kb_per_message", Round(cameras ? bytes / 1024.0 / cameras : 0, 10)},
+                 {"frame_rate_without", Round(rate_without, 10)},
+                 {"frame_rate_with", Round(rate_dash, 10)},
+                 {"frame_rate_ratio", Round(rate_without > 0 ? rate_dash / rate_without : 0, 1000)}};
+  }
   net::io_context ioc;
   std::vector<std::shared_ptr<Reader>> readers;
   int connect_failures = 0;
@@ -375,7 +427,8 @@ int RunApiBench(const po::variables_map& vm) {
                                       {"anchors", anchors_load.Json()},
                                       {"health", health.Json()},
                                       {"rps_ratio", Round(health.rps > 0 ? anchors_load.rps / health.rps : 0, 1000)},
-                                      {"stream", stream}}
+                                      {"stream", stream},
+                                      {"dashboard", dashboard}}
                    .dump()
             << "\n";
   return kExitOk;

@@ -33,9 +33,10 @@ const $ = (id) => document.getElementById(id);
 const state = {
   conn: 'connecting',
   connMessage: 'connecting…',
-  now: null,          // the daemon's time: the latest frame message's t
+  now: null,          // the daemon's time: the latest frame message's t (reset by each snapshot)
   wallNow: null,      // the daemon's wall clock: the latest stats t
-  start: null,        // daemon start (health uptime_s) or the first stream t
+  start: null,        // the slider's start on the frame clock: the first frame t seen, or the oldest anchor's created
+  uptime: null,       // health.uptime_s: the start is now - uptime before any frame stamp is known
   anchors: new Map(), // anchor_id -> the REST anchor, live
   lastEvent: new Map(), // anchor_id -> {type, t}: the last event other than tracked
   trails: new Map(),  // anchor_id -> [{t, x, y, z}], live, the last TRAIL_S
@@ -85,16 +86,34 @@ function handleMessage(m) {
   // Frame messages carry the frame's stamp (the clock the history and the
   // sentence windows use); `stats` carries the daemon's wall clock, which runs
   // ahead when frames come slower than their stamps (the sim under load).
-  if (Number.isFinite(t)) {
+  // t <= 0: no frame yet (a snapshot before the first frame has t 0).
+  if (Number.isFinite(t) && t > 0) {
     if (m.type === 'stats') state.wallNow = t;
-    else if (state.now == null || t > state.now) state.now = t;
-    if (state.start == null && m.type !== 'stats') state.start = t;
+    else if (m.type === 'snapshot') {
+      // A new connection: its daemon may be another one (restarted, with
+      // lower stamps): now is its t, and older trails and events go.
+      if (state.now != null && t < state.now) {
+        state.trails.clear();
+        state.lastEvent.clear();
+        state.start = null;
+      }
+      state.now = t;
+    } else if (state.now == null || t > state.now) state.now = t;
+    if (m.type !== 'stats' && (state.start == null || t < state.start)) state.start = t;
   }
   switch (m.type) {
     case 'snapshot':
       state.anchors = new Map();
-      for (const a of m.anchors || []) state.anchors.set(a.anchor_id, a);
-      for (const id of [...state.trails.keys()]) if (!state.anchors.has(id)) state.trails.delete(id);
+      for (const a of m.anchors || []) {
+        state.anchors.set(a.anchor_id, a);
+        // Anchors created before the page opened: the slider reaches back to the oldest (same clock).
+        if (state.now != null && Number.isFinite(a.created) && a.created > 0 && a.created <= state.now
+            && (state.start == null || a.created < state.start)) state.start = a.created;
+      }
+      // Per-anchor state of anchors gone while the page was not connected.
+      for (const map of [state.trails, state.lastEvent, state.historyTrails]) {
+        for (const id of [...map.keys()]) if (!state.anchors.has(id)) map.delete(id);
+      }
       for (const a of m.actions || []) timeline.update(a, t);
       for (const a of state.anchors.values()) addTrailPoint(a);
       pollActions();
@@ -167,9 +186,8 @@ async function pollHealth() {
   if (answer && answer.ok && answer.body) {
     state.health = answer.body;
     const h = answer.body;
-    // uptime_s is on the wall clock: the daemon started at (wall now - uptime).
-    const ref = state.wallNow ?? h.last_frame_stamp;
-    if (Number.isFinite(h.uptime_s) && Number.isFinite(ref)) state.start = ref - h.uptime_s;
+    // The fallback start (renderSlider) when no frame stamp is known yet.
+    state.uptime = Number.isFinite(h.uptime_s) ? h.uptime_s : null;
     renderHeader();
   }
   if (!healthTimer) healthTimer = setTimeout(pollHealth, HEALTH_INTERVAL_MS);
@@ -202,7 +220,7 @@ function select(id) {
 $('detail').addEventListener('deselect', () => select(null));
 
 setInterval(() => {
-  if (state.selected && state.mode === 'live' && state.conn === 'live' && state.now != null) detail.refresh(state.now, true);
+  if (state.selected && state.mode === 'live' && state.conn === 'live' && state.now != null) detail.refresh(state.now, true, { poll: true });
 }, DETAIL_INTERVAL_MS);
 
 // ---- Time slider (past mode) ----------------------------------------------
@@ -280,7 +298,7 @@ function renderTimeLabel() {
 
 function renderSlider() {
   if (state.now == null) return;
-  const start = Math.min(state.start ?? state.now, state.now - 1);
+  const start = Math.min(state.start ?? state.now - (state.uptime ?? 0), state.now - 1);
   slider.min = start.toFixed(1);
   slider.max = state.now.toFixed(1);
   if (state.mode === 'live') slider.value = slider.max;
@@ -294,9 +312,14 @@ $('sentence-form').addEventListener('submit', async (event) => {
   const text = $('sentence-text').value.trim();
   const fromAgo = Number($('sentence-from').value);
   const toAgo = Number($('sentence-to').value);
-  const showError = (message, field, words) => {
+  const showError = (message, field, words, status) => {
     result.dataset.state = 'error';
     result.replaceChildren(el('b', {}, 'refused: '), message);
+    if (status === 401 || status === 403) {
+      // The daemon was started with --token: writes need it (reads do not).
+      result.append(el('span', { class: 'token-hint' }, ' — this daemon needs a token: put it in the token field'));
+      tokenInput.classList.add('needs-token');
+    }
     if (field) result.append(el('span', { class: 'field' }, ` (field: ${field})`));
     if (words) result.append(el('span', { class: 'field' }, ` words: ${Array.isArray(words) ? words.join(', ') : words}`));
   };
@@ -316,14 +339,15 @@ $('sentence-form').addEventListener('submit', async (event) => {
   const answer = await post('api/v1/sentences', { text, from, to });
   button.disabled = false;
   if (!answer.ok || !answer.body) {
-    showError(answer.message || 'refused', answer.field, answer.words);
+    showError(answer.message || 'refused', answer.field, answer.words, answer.status);
     return;
   }
+  tokenInput.classList.remove('needs-token');
   const e = answer.body;
   const bindings = el('ul', { class: 'bindings' });
   for (const b of e.anchors || []) {
     bindings.append(el('li', { 'data-anchor-id': b.anchor_id },
-      `${b.phrase} → `, el('b', { style: `color:${anchorColour(b.anchor_id)}` }, b.anchor_id),
+      `${b.phrase} → `, el('b', { style: { color: anchorColour(b.anchor_id) } }, b.anchor_id),
       ` (${b.role}${b.trajectory_slot ? `, ${b.trajectory_slot}` : ''})`));
   }
   result.dataset.state = 'ok';
@@ -334,7 +358,10 @@ $('sentence-form').addEventListener('submit', async (event) => {
 // ---- Token --------------------------------------------------------------
 const tokenInput = $('token');
 tokenInput.value = token();
-tokenInput.addEventListener('change', () => setToken(tokenInput.value.trim()));
+tokenInput.addEventListener('change', () => {
+  setToken(tokenInput.value.trim());
+  tokenInput.classList.remove('needs-token');
+});
 
 // ---- Rendering ----------------------------------------------------------
 let renderPending = false;
@@ -413,7 +440,7 @@ function anchorRow(id) {
   const event = el('span');
   // Line 1: colour, id, state, category, distribution; line 2: age and last event.
   const node = el('div', { class: 'anchor-row', 'data-anchor-id': id, role: 'button', tabindex: '0' },
-    el('span', { class: 'swatch', style: `background:${anchorColour(id)}` }),
+    el('span', { class: 'swatch', style: { background: anchorColour(id) } }),
     el('span', { class: 'anchor-id mono' }, id), state_, category, dist,
     el('span', { class: 'meta' }, age, ' · ', event));
   node.addEventListener('click', () => select(id));
@@ -476,7 +503,16 @@ function renderCameraState() {
 }
 setInterval(renderCameraState, 1000);
 
+// ---- Hidden tab ---------------------------------------------------------
+// No camera images (about 40 KB each, 10 a second) while nobody sees them.
+function onVisibility() {
+  if (document.visibilityState === 'hidden') stream.pause('camera');
+  else stream.resume('camera');
+}
+document.addEventListener('visibilitychange', onVisibility);
+
 // ---- Start --------------------------------------------------------------
+if (document.visibilityState === 'hidden') stream.pause('camera');
 stream.connect();
 pollHealth();
 render();

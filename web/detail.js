@@ -24,7 +24,8 @@ export class Detail {
     this.id = null;
     this.generation = 0;
     this.evidence = new Map();   // "concept|action" -> Promise of the affordance answer
-    this.loading = false;
+    this.request = 0;            // the latest refresh's number: older answers are dropped
+    this.loadingGeneration = null;  // the selection (generation) whose load is in flight
   }
 
   // Chooses an anchor (null clears the panel).
@@ -47,24 +48,29 @@ export class Detail {
     const close = el('button', { type: 'button', class: 'close', title: 'close' }, '×');
     close.addEventListener('click', () => this.root.dispatchEvent(new CustomEvent('deselect', { bubbles: true })));
     this.root.append(
-      el('div', { class: 'detail-title' }, el('span', { class: 'swatch', style: `background:${anchorColour(id)}` }), el('b', {}, id), close),
+      el('div', { class: 'detail-title' }, el('span', { class: 'swatch', style: { background: anchorColour(id) } }), el('b', {}, id), close),
       this.header,
       el('div', { class: 'detail-cols' },
         el('div', { class: 'detail-plot-box' },
           el('h3', {}, 'position (camera frame, m) against time'),
-          el('div', { class: 'legend' }, ...AXES.map(([k, c]) => el('span', { style: `color:${c}` }, `— ${k}`))),
+          el('div', { class: 'legend' }, ...AXES.map(([k, c]) => el('span', { style: { color: c } }, `— ${k}`))),
           this.plot, this.plotNote),
         el('div', {}, el('h3', {}, 'events'), this.events)),
       el('h3', {}, 'ConceptNet evidence (relabels and merges)'), this.evidenceBox);
     this.refresh(at, true);
   }
 
-  // Reloads the anchor, its history and (when `withEvents`) its events, as of time `at`.
-  async refresh(at, withEvents) {
+  // Reloads the anchor, its history and (when `withEvents`) its events, as of
+  // time `at`. A `poll` (the 2 s live refresh) is skipped while a load of the
+  // same selection is in flight; any other call loads, and only the newest
+  // call's answers are shown (a new selection, the slider, going live).
+  async refresh(at, withEvents, { poll = false } = {}) {
     const id = this.id;
-    if (!id || this.loading) return;
-    this.loading = true;
+    if (!id) return;
     const generation = this.generation;
+    if (poll && this.loadingGeneration === generation) return;
+    const request = ++this.request;
+    this.loadingGeneration = generation;
     const from = at - PLOT_WINDOW_S;
     const enc = encodeURIComponent(id);
     try {
@@ -74,12 +80,12 @@ export class Detail {
         withEvents ? get(`api/v1/events${query({ anchor_id: id, limit: 1000 })}`) : null,
         withEvents ? get(`api/v1/events${query({ kind: 'merge', limit: 1000 })}`) : null,
       ]);
-      if (generation !== this.generation) return;
+      if (generation !== this.generation || request !== this.request) return;
       this.showAnchor(anchor, at);
       this.showHistory(history, from, at);
       if (withEvents) this.showEvents(events, merges, at);
     } finally {
-      this.loading = false;
+      if (request === this.request) this.loadingGeneration = null;
     }
   }
 
@@ -102,7 +108,7 @@ export class Detail {
     const dist = el('div', { class: 'dist' });
     for (const [category, q] of topCategories(a.category_distribution, 5)) {
       dist.append(el('div', { class: 'dist-row' }, el('span', {}, category),
-        el('span', { class: 'dist-bar' }, el('span', { style: `width:${(q * 100).toFixed(1)}%` })),
+        el('span', { class: 'dist-bar' }, el('span', { style: { width: `${(q * 100).toFixed(1)}%` } })),
         el('span', { class: 'mono' }, pct(q))));
     }
     this.header.replaceChildren(dl, dist);
@@ -198,7 +204,7 @@ export class Detail {
       const card = el('div', { class: 'evidence', 'data-event-id': e.event_id, 'data-kind': e.kind },
         el('div', {}, el('b', {}, e.kind === 'merge' ? `merge ${e.anchor_id} → ${d.into}` : `relabel ${d.from} → ${d.to}`),
           ' ', el('span', { class: 'sub' }, clock(e.t))),
-        el('div', {}, 'while ', el('b', { style: `color:${actionColour(d.action)}` }, d.action || '?'),
+        el('div', {}, 'while ', el('b', { style: { color: actionColour(d.action) } }, d.action || '?'),
           ' with ', el('b', {}, d.partner || '?'), ', score ', el('span', { class: 'mono' }, d.score || '?')));
       return { e, card, concept };
     });

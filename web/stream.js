@@ -4,8 +4,10 @@
 // on request), hands every message to `onMessage`, and reconnects by itself
 // with backoff (0.5 s doubling to 5 s; back to 0.5 s once a snapshot arrived).
 // A socket that says nothing for 5 s (stats come once a second) is taken as
-// dead and reopened. `onState` gets 'connecting' | 'live' | 'down' and a
-// human-readable reason.
+// dead and reopened, and so is one that has not opened within 5 s (a hung
+// connect). Types can be paused (the camera while the tab is hidden): they are
+// unsubscribed and left out of the subscribe on a reconnect until resumed.
+// `onState` gets 'connecting' | 'live' | 'down' and a human-readable reason.
 
 export const STREAM_TYPES = [
   'anchor.acquired', 'anchor.reacquired', 'anchor.tracked', 'anchor.lost',
@@ -16,6 +18,7 @@ export const STREAM_TYPES = [
 const MIN_BACKOFF_MS = 500;
 const MAX_BACKOFF_MS = 5000;
 const SILENCE_MS = 5000;
+const CONNECT_MS = 5000;
 
 export class Stream {
   constructor({ onMessage, onState }) {
@@ -26,6 +29,9 @@ export class Stream {
     this.lastMessage = 0;
     this.retryTimer = null;
     this.types = STREAM_TYPES.slice();
+    this.sentTypes = [];      // the types of the last subscribe (an error's /types/N indexes them)
+    this.paused = new Set();  // types left out for now (pause/resume)
+    this.connectStarted = 0;
     this.watchdog = setInterval(() => this.checkSilence(), 1000);
   }
 
@@ -46,10 +52,12 @@ export class Stream {
       return;
     }
     this.socket = socket;
+    this.connectStarted = performance.now();
     this.lastMessage = performance.now();
     socket.onopen = () => {
+      if (socket !== this.socket) return;
       this.lastMessage = performance.now();
-      this.send({ type: 'subscribe', types: this.types });
+      this.subscribe();
     };
     socket.onmessage = (event) => {
       if (socket !== this.socket) return;
@@ -84,10 +92,32 @@ export class Stream {
     const field = message.error && message.error.details && message.error.details.field;
     const match = typeof field === 'string' && field.match(/^\/types\/(\d+)$/);
     if (!match) return;
-    const index = Number(match[1]);
-    if (index < this.types.length) {
+    const refused = this.sentTypes[Number(match[1])];
+    const index = this.types.indexOf(refused);
+    if (index >= 0) {
       this.types.splice(index, 1);
-      this.send({ type: 'subscribe', types: this.types });
+      this.subscribe();
+    }
+  }
+
+  subscribe() {
+    this.sentTypes = this.types.filter((t) => !this.paused.has(t));
+    this.send({ type: 'subscribe', types: this.sentTypes });
+  }
+
+  // Stops (pause) or restarts (resume) one type on the open connection; a
+  // reconnect subscribes without the paused ones.
+  pause(type) {
+    if (this.paused.has(type)) return;
+    this.paused.add(type);
+    if (this.supports(type)) this.send({ type: 'unsubscribe', types: [type] });
+  }
+
+  resume(type) {
+    if (!this.paused.delete(type)) return;
+    if (this.supports(type)) {
+      this.sentTypes = [type];  // after the first subscribe, a subscribe adds its types
+      this.send({ type: 'subscribe', types: [type] });
     }
   }
 
@@ -115,16 +145,24 @@ export class Stream {
   }
 
   checkSilence() {
-    if (!this.socket || this.socket.readyState !== WebSocket.OPEN) return;
-    if (performance.now() - this.lastMessage > SILENCE_MS) {
-      const socket = this.socket;
-      this.socket = null;
-      try {
-        socket.close();
-      } catch {
-        // already closing
-      }
-      this.scheduleRetry('daemon silent for 5 s');
+    if (!this.socket) return;
+    const now = performance.now();
+    if (this.socket.readyState === WebSocket.CONNECTING && now - this.connectStarted > CONNECT_MS) {
+      this.abandon('no connection within 5 s');
+    } else if (this.socket.readyState === WebSocket.OPEN && now - this.lastMessage > SILENCE_MS) {
+      this.abandon('daemon silent for 5 s');
     }
+  }
+
+  // Closes the current socket (its close handler then ignores it) and retries.
+  abandon(reason) {
+    const socket = this.socket;
+    this.socket = null;
+    try {
+      socket.close();
+    } catch {
+      // already closing
+    }
+    this.scheduleRetry(reason);
   }
 }

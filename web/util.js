@@ -3,8 +3,11 @@
 
 const SVG_NS = 'http://www.w3.org/2000/svg';
 
-// Creates an HTML element. `attrs` are set as attributes (class, data-*, ...);
-// children are nodes or strings (strings become text nodes, so they are escaped).
+// Creates an HTML element. `attrs` are set as attributes (class, data-*, ...),
+// but `style`, an object of CSSOM properties ({color: 'red'}), is set through
+// node.style: the page's Content-Security-Policy (style-src 'self', no
+// 'unsafe-inline') blocks style attributes, not CSSOM writes. Children are
+// nodes or strings (strings become text nodes, so they are escaped).
 export function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);
   setAttrs(node, attrs);
@@ -22,7 +25,11 @@ export function svg(tag, attrs = {}, ...children) {
 
 export function setAttrs(node, attrs) {
   for (const [key, value] of Object.entries(attrs)) {
-    if (value == null || value === false) node.removeAttribute(key);
+    if (key === 'style') {
+      if (value == null) continue;
+      if (typeof value !== 'object') throw new TypeError('style: give an object of properties (the CSP blocks style attributes)');
+      for (const [prop, v] of Object.entries(value)) node.style[prop] = v;
+    } else if (value == null || value === false) node.removeAttribute(key);
     else node.setAttribute(key, value === true ? '' : String(value));
   }
 }

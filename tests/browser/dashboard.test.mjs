@@ -65,9 +65,12 @@ try {
 
 // --- the daemon ----------------------------------------------------------------
 let daemon = null;  // {proc, log, dir, spawnedAt, servingAt}
+let tempDir = null;  // the daemon's data folder: removed on every exit (cleanupSync)
 function startDaemon() {
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'anchord-browser-'));
-  const cached = args.models && fs.existsSync(path.join(args.models, 'builtin_classifier-v1.json'));
+  const dir = (tempDir = fs.mkdtempSync(path.join(os.tmpdir(), 'anchord-browser-')));
+  // Any cached built-in classifier (builtin_classifier-<version>.json).
+  const cached = args.models && fs.existsSync(args.models) &&
+    fs.readdirSync(args.models).some((f) => /^builtin_classifier-.+\.json$/.test(f));
   if (cached) fs.cpSync(args.models, path.join(dir, 'models'), { recursive: true });
   else console.log('note: no cached classifier (--models); anchord trains it first (about 30 s)');
   const flags = ['serve', '--port', '0', '--conceptnet-offline', '--source', args.source ?? 'sim:stir,pour',
@@ -83,6 +86,7 @@ function startDaemon() {
   proc.stdout.setEncoding('utf8').on('data', take);
   proc.stderr.setEncoding('utf8').on('data', take);
   proc.on('exit', (code, signal) => { d.exited = { code, signal }; });
+  proc.on('error', (e) => { d.exited = { error: e.message }; });  // could not start (ENOENT, EACCES)
   return d;
 }
 async function waitServing(d, ms) {
@@ -94,6 +98,25 @@ async function waitServing(d, ms) {
 }
 function stopDaemon() {
   if (daemon && !daemon.exited) daemon.proc.kill('SIGTERM');
+}
+// Synchronous, for 'exit' and the signal handlers: kill the daemon if it
+// still runs and remove its data folder.
+function cleanupSync() {
+  if (daemon && !daemon.exited) {
+    try { daemon.proc.kill('SIGKILL'); } catch { /* gone */ }
+  }
+  if (tempDir) {
+    try { fs.rmSync(tempDir, { recursive: true, force: true }); } catch { /* best effort */ }
+    tempDir = null;
+  }
+}
+process.on('exit', cleanupSync);
+for (const signal of ['SIGINT', 'SIGTERM']) {
+  process.on(signal, () => {
+    console.log(`FAIL: interrupted by ${signal}`);
+    cleanupSync();
+    process.exit(1);
+  });
 }
 
 // --- REST, from the test's side --------------------------------------------------
@@ -132,7 +155,8 @@ const SENTENCES = [
 // --- the test ----------------------------------------------------------------------
 let browser = null;
 let page = null;
-const consoleErrors = [];  // {phase, text, url}
+const consoleErrors = [];  // {where, phase, kind (console|pageerror), text, url}
+const cspMessages = [];    // console messages of any level naming the Content Security Policy
 let phase = 'load';
 let allowedInPhase = null;  // phase -> predicate for expected browser-logged errors
 
@@ -200,14 +224,20 @@ async function run() {
   // The table plane, as the page gets it (stats over the stream), from a
   // second page of the same origin that is not the dashboard.
   await probe.goto(new URL('api/v1/health', base).href);
+  // It also keeps the latest frame stamp: the `t` of any message but stats
+  // (snapshot, anchor.*, action.predicted), the clock of the sentence window.
   await probe.evaluate(() => {
     window.table = null;
     window.statsSeen = 0;
+    window.frameT = null;
     const ws = new WebSocket(`${location.origin.replace(/^http/, 'ws')}/api/v1/stream`);
-    ws.onopen = () => ws.send(JSON.stringify({ type: 'subscribe', types: ['stats'] }));
+    ws.onopen = () => ws.send(JSON.stringify({ type: 'subscribe', types: [
+      'stats', 'anchor.acquired', 'anchor.reacquired', 'anchor.tracked', 'anchor.lost', 'anchor.deleted',
+      'anchor.merged', 'anchor.relabelled', 'action.predicted'] }));
     ws.onmessage = (m) => {
       const j = JSON.parse(m.data);
       if (j.type === 'stats') { window.statsSeen++; if (j.table) window.table = j.table; }
+      else if (typeof j.t === 'number' && j.t > 0) window.frameT = j.t;
     };
   });
 
@@ -327,7 +357,12 @@ async function run() {
         `#sentence-from/#sentence-to default to '${defaults[0]}'/'${defaults[1]}', not 30 s ago to now (30, 0)`);
   const episodesBefore = (await api('episodes')).body.episodes;
   await page.fill('#sentence-text', sentence.text);
+  // The latest frame t just before and just after the click (the page reads
+  // its "now" in between, when the form submits).
+  const frameBefore = await probe.evaluate(() => window.frameT);
+  check(Number.isFinite(frameBefore), 'the probe saw no frame message (no t) on the stream');
   await page.click('#sentence-submit');
+  const frameAfter = await probe.evaluate(() => window.frameT);
   phase = 'sentence';
   await page.waitForSelector('#sentence-result[data-state=ok], #sentence-result[data-state=error]', { timeout: 5000 })
     .catch(() => { throw new Failure('#sentence-result shows no data-state=ok|error within 5 s of submitting'); });
@@ -345,6 +380,16 @@ async function run() {
         `#sentence-result does not show the episode id ${episode.episode_id}: '${result.text}'`);
   for (const a of episode.anchors)
     check(result.text.includes(a.anchor_id), `#sentence-result does not show the binding ${a.anchor_id}: '${result.text}'`);
+  // The window is on the daemon's frame clock: "now" is the latest frame t.
+  const off = episode.to < frameBefore ? episode.to - frameBefore : episode.to > frameAfter ? episode.to - frameAfter : 0;
+  check(Math.abs(off) <= 1.0,
+        `the episode's to ${episode.to} is ${off.toFixed(3)} s off the latest frame t at submit ` +
+        `(${frameBefore} before the click, ${frameAfter} after; limit 1 s)`);
+  check(Math.abs(episode.to - episode.from - 30) <= 0.5,
+        `the episode's window is ${(episode.to - episode.from).toFixed(3)} s (from ${episode.from} to ${episode.to}), not 30 s`);
+  console.log(`ok: the window ends ${off.toFixed(3)} s off the latest frame t at submit (${(episode.to - frameBefore).toFixed(3)} s ` +
+              `after it before the click, ${(episode.to - frameAfter).toFixed(3)} s after it after the click) and spans ` +
+              `${(episode.to - episode.from).toFixed(3)} s`);
   console.log(`ok: episode ${episode.episode_id} (${episode.action}: ${episode.anchors.map((a) => a.anchor_id).join(', ')}) ` +
               `stored; the page shows '${result.text.trim().replace(/\s+/g, ' ')}'`);
 
@@ -393,6 +438,7 @@ async function run() {
 
   // (a) no console errors nor uncaught exceptions up to here.
   step('console');
+  checkCsp();
   const unexpected = consoleErrors.filter((e) => !(allowedInPhase?.[e.phase]?.(e)));
   check(unexpected.length === 0, `${unexpected.length} console errors or uncaught exceptions:\n${summarize(unexpected)}`);
   console.log(`ok: no console errors (${consoleErrors.length - unexpected.length} expected: Chromium's log of the refused POST)`);
@@ -408,7 +454,23 @@ async function run() {
     console.log(`ok: #conn down ${((Date.now() - stoppedAt) / 1000).toFixed(2)} s after SIGTERM: '${(await page.textContent('#conn')).trim()}'`);
     for (let i = 0; i < 100 && !daemon.exited; i++) await sleep(20);
     check(daemon.exited?.code === 0, `anchord did not exit 0 on SIGTERM: ${JSON.stringify(daemon.exited)}`);
+    // Let the page retry a few times, then: no uncaught exception, and no
+    // console error but Chromium's log of the failed reconnects.
+    await sleep(2500);
+    const downErrors = consoleErrors.filter((e) => e.phase === 'down' && (e.kind === 'pageerror' || !NETWORK_FAILURE.test(e.text)));
+    check(downErrors.length === 0, `${downErrors.length} uncaught exceptions or non-network console errors with the daemon down:\n${summarize(downErrors)}`);
+    const network = consoleErrors.filter((e) => e.phase === 'down').length;
+    console.log(`ok: with the daemon down, no uncaught exception and no console error but ${network} network failures`);
   }
+  checkCsp();
+}
+
+// What Chromium logs for a refused connection or a failed WebSocket: the
+// only console errors expected while the daemon is down.
+const NETWORK_FAILURE = /ERR_CONNECTION_REFUSED|net::ERR_|WebSocket connection to \S+ failed/;
+
+function checkCsp() {
+  check(cspMessages.length === 0, `${cspMessages.length} Content Security Policy messages:\n${summarize(cspMessages)}`);
 }
 
 // Each distinct message once, with how often, at most 20.
@@ -425,10 +487,12 @@ function summarize(errors) {
 
 function watchConsole(p, where) {
   p.on('console', (m) => {
-    if (m.type() === 'error' && phase !== 'down') consoleErrors.push({ where, phase, text: m.text(), url: m.location()?.url ?? '' });
+    const entry = { where, phase, kind: 'console', text: m.text(), url: m.location()?.url ?? '' };
+    if (/Content Security Policy/i.test(entry.text)) cspMessages.push(entry);
+    if (m.type() === 'error') consoleErrors.push(entry);
   });
   p.on('pageerror', (e) => {
-    if (phase !== 'down') consoleErrors.push({ where, phase, text: `uncaught: ${e.message}`, url: '' });
+    consoleErrors.push({ where, phase, kind: 'pageerror', text: `uncaught: ${e.message}`, url: '' });
   });
 }
 
@@ -452,7 +516,7 @@ try {
   if (daemon) {
     for (let i = 0; i < 100 && !daemon.exited; i++) await sleep(20);
     if (!daemon.exited) daemon.proc.kill('SIGKILL');
-    fs.rmSync(daemon.dir, { recursive: true, force: true });
   }
+  cleanupSync();
 }
 process.exit(code);

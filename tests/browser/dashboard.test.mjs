@@ -4,8 +4,9 @@
 // within 3 s of start on the simulated kitchen, the map moves when objects
 // move (cross-checked against /api/v1/anchors), the sentence form posts and
 // shows the episode (and a refusal), the camera view has boxes, the page fits
-// a phone, and it notices when the daemon goes away. Screenshots are saved as
-// artifacts. It codes against the page contract only (ids and data-*
+// a phone, and it notices when the daemon goes away (then still no uncaught
+// exception, and no console error but network failures). No console message
+// may name the Content Security Policy. Screenshots are saved as artifacts. It codes against the page contract only (ids and data-*
 // attributes; README.md, "The dashboard").
 //
 //   node dashboard.test.mjs --anchord BIN --web-root DIR [--models DIR] \

@@ -85,19 +85,25 @@ void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
   }
   // The camera image: only for sessions that asked, and at most
   // kCameraMessageRate a second whatever the frame rate.
+  // The newest view, not this event's: a hub that fell behind sends the
+  // latest image, and queued events hold no pixels.
   const auto now = std::chrono::steady_clock::now();
-  if (event->camera && !event->camera->pixels.empty() &&
-      now - last_camera_ >= std::chrono::duration<double>(1.0 / kCameraMessageRate)) {
+  if (now >= next_camera_) {
     bool wanted = false;
     for (const auto& weak : sessions)
       if (auto s = weak.lock(); s && s->wants_camera()) wanted = true;
-    if (wanted) {
-      Result<std::shared_ptr<const std::string>> jpeg = jpeg_.Encode(*event->camera);
+    const std::shared_ptr<const pipeline::CameraView> view = wanted ? engine_.camera() : nullptr;
+    if (view && !view->pixels.empty() && view->frame != last_camera_frame_) {
+      Result<std::shared_ptr<const std::string>> jpeg = jpeg_.Encode(*view);
       if (jpeg.ok()) {
-        messages.push_back(CameraMessage(*event->camera, **jpeg));
-        last_camera_ = now;
+        messages.push_back(CameraMessage(*view, **jpeg));
+        last_camera_frame_ = view->frame;
+        // Every 1/kCameraMessageRate s on average, whatever the frame period.
+        const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(1.0 / kCameraMessageRate));
+        next_camera_ = std::max(next_camera_ + period, now - period / 2);
       } else {
-        LOG_WARNING << "stream: no camera image for frame " << event->frame << ": " << jpeg.status();
+        LOG_WARNING << "stream: no camera image for frame " << view->frame << ": " << jpeg.status();
       }
     }
   }

@@ -63,7 +63,8 @@ class EventHub : public std::enable_shared_from_this<EventHub> {
   pipeline::Engine& engine_;
   Metrics& metrics_;
   CameraJpeg& jpeg_;
-  std::chrono::steady_clock::time_point last_camera_{};  // on strand_
+  std::chrono::steady_clock::time_point next_camera_{};  // on strand_: when the next camera message may go
+  std::uint64_t last_camera_frame_ = 0;                   // on strand_
   boost::asio::steady_timer stats_timer_;
   std::uint64_t listener_ = 0;  // the engine subscription; 0 when none
 

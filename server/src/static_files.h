@@ -5,8 +5,9 @@
 //
 // What is served: regular files under doc_root only. A path with a segment
 // that starts with '.' (dotfiles; ".." never reaches here, ParseTarget
-// refuses it), a backslash, or that leaves doc_root through a symlink is
-// 404, as is a directory (no listings) or a file over 16 MB. The media type
+// refuses it) before or after its symlinks are resolved, a backslash, or
+// that leaves doc_root through a symlink is 404, as is a directory (no
+// listings), a FIFO or device, or a file over 4 MB. The media type
 // comes from the extension; an unknown one is application/octet-stream.
 // Responses carry Cache-Control: no-cache (the browser revalidates, so a
 // new build shows at once), X-Content-Type-Options: nosniff and a

@@ -4,6 +4,8 @@
 // and the stats that tell a dashboard the camera is down.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -70,6 +72,12 @@ class StaticFilesTest : public ::testing::Test {
     fs::create_directories(root_ / "web" / "empty");
     fs::create_symlink(root_ / "outside.txt", root_ / "web" / "link.txt");
     fs::create_symlink(root_ / "web" / "app.js", root_ / "web" / "alias.js");  // inside: served
+    fs::create_symlink(root_ / "web" / ".env", root_ / "web" / "env.txt");     // a dotfile by another name
+    fs::create_directories(root_ / "web" / ".hidden");
+    WriteFile(root_ / "web" / ".hidden" / "x.js", "secret");
+    fs::create_directory_symlink(root_ / "web" / ".hidden", root_ / "web" / "vis");
+    ASSERT_EQ(::mkfifo((root_ / "web" / "pipe.js").c_str(), 0600), 0);  // would block a read
+    WriteFile(root_ / "web" / "UP.JS", "export {};");
   }
   void TearDown() override { fs::remove_all(root_); }
   void Serve(const std::string& web_root) {
@@ -109,6 +117,7 @@ TEST_F(StaticFilesTest, ServesTheWebRootAtTheTop) {
   EXPECT_EQ(served_.Get("/style.css").headers["content-type"], "text/css; charset=utf-8");
   EXPECT_EQ(served_.Get("/parts/map.js").body, "export {};");
   EXPECT_EQ(served_.Get("/alias.js").body, "export const x = 1;\n");
+  EXPECT_EQ(served_.Get("/UP.JS").headers["content-type"], "text/javascript; charset=utf-8");
   EXPECT_EQ(served_.Get("/app.js?v=2").body, "export const x = 1;\n");  // cache-busting queries are fine
   // The API is still the API.
   EXPECT_EQ(served_.Get("/api/v1/health").json()["status"], "ok");
@@ -120,6 +129,9 @@ TEST_F(StaticFilesTest, NothingElseOfTheDisk) {
   NotFound("/.git/config");
   NotFound("/parts/.hidden.js");
   NotFound("/link.txt");  // a symlink out of the web root
+  NotFound("/env.txt");   // a symlink to a dotfile
+  NotFound("/vis/x.js");  // through a symlink to a dot folder
+  NotFound("/pipe.js");   // a FIFO: refused at once, not read
   NotFound("/empty");     // folders: no listing, no index
   NotFound("/empty/");
   NotFound("/missing.js");

@@ -467,7 +467,8 @@ void Engine::Run(std::stop_token stop) {
       snapshot_ = snapshot;
     }
     std::unique_lock lock(mutex_);
-    if (percepts.table_plane) status_.table_plane = percepts.table_plane;
+    if (percepts.table_plane && (!status_.table_plane || TableMoved(*status_.table_plane, *percepts.table_plane)))
+      status_.table_plane = percepts.table_plane;
     status_.percepts = percepts.percepts.size();
     status_.anchors = snapshot->anchors.size();
     status_.live_actions = actions()->live.size();
@@ -490,12 +491,9 @@ void Engine::Run(std::stop_token stop) {
     lock.unlock();
     {
       std::lock_guard camera_lock(snapshot_mutex_);
-      camera_ = camera;
+      camera_ = std::move(camera);
     }
-    if (publish) {
-      published.camera = std::move(camera);
-      Publish(std::move(published));
-    }
+    if (publish) Publish(std::move(published));
   }
 }
 
@@ -531,6 +529,13 @@ double Engine::FrameRateLocked() const {
   return span > 0 ? (arrivals_.size() - 1) / span : 0.0;
 }
 
+bool TableMoved(const Eigen::Vector4f& before, const Eigen::Vector4f& after) {
+  const float nb = before.head<3>().norm(), na = after.head<3>().norm();
+  if (!(nb > 0) || !(na > 0)) return true;
+  const float cos_angle = before.head<3>().dot(after.head<3>()) / (nb * na);
+  return cos_angle < std::cos(kTableMovedRadians) || std::abs(before.w() / nb - after.w() / na) > kTableMovedM;
+}
+
 EngineStatus Engine::status() const {
   std::lock_guard lock(mutex_);
   EngineStatus copy = status_;
@@ -545,33 +550,6 @@ std::shared_ptr<const CameraView> Engine::camera() const {
   return camera_;
 }
 
-std::shared_ptr<CameraView> Engine::MakeCameraView(Frame& frame, const PerceptSet& percepts,
-                                                   const anchors::AnchorDelta& delta,
-                                                   const std::vector<anchors::AnchorDelta>& repairs,
-                                                   const anchors::AnchorSet& anchors) {
-  auto view = std::make_shared<CameraView>();
-  view->stamp = percepts.stamp;
-  view->width = frame.width;
-  view->height = frame.height;
-  view->pixels = std::move(frame.colors);  // the frame is done with: perception has run
-  // A fragment the feedback merged this frame shows under the anchor it joined.
-  std::map<AnchorId, AnchorId> merged;
-  for (const anchors::AnchorDelta& d : repairs)
-    for (const anchors::AnchorEvent& e : d.events)
-      if (e.kind == anchors::EventKind::kMerge)
-        if (const auto into = e.details.find("into"); into != e.details.end()) merged[e.anchor_id] = AnchorId(into->second);
-  for (const anchors::AnchorDelta::Binding& b : delta.bindings) {
-    if (b.percept.value() >= percepts.percepts.size()) continue;
-    AnchorId id = b.anchor_id;
-    if (const auto it = merged.find(id); it != merged.end()) id = it->second;
-    const anchors::Anchor* a = anchors.Find(id);
-    if (!a) continue;
-    view->boxes.push_back({id, a->category, percepts.percepts[b.percept.value()].image_box});
-  }
-  std::sort(view->boxes.begin(), view->boxes.end(),
-            [](const CameraView::Box& x, const CameraView::Box& y) { return x.anchor_id < y.anchor_id; });
-  return view;
-}
 
 std::shared_ptr<const anchors::AnchorSet> Engine::anchors() const {
   std::lock_guard lock(snapshot_mutex_);

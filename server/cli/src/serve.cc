@@ -96,9 +96,16 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   c.server.rate_limit = vm["rate-limit"].as<double>();
   c.server.rate_burst = vm["rate-burst"].as<double>();
   c.server.web_root = vm["web-root"].as<std::string>();
-  if (!c.server.web_root.empty() && !std::filesystem::is_directory(c.server.web_root))
-    return InvalidArgumentError("--web-root '" + c.server.web_root +
-                                "' is not a folder (the dashboard's files, web/ in the source tree; '' serves none)");
+  if (!c.server.web_root.empty() && !std::filesystem::is_directory(c.server.web_root)) {
+    // A folder the user named must exist; the default (the source tree's
+    // web/) may not, where the binary was installed without the source.
+    if (!vm["web-root"].defaulted())
+      return InvalidArgumentError("--web-root '" + c.server.web_root +
+                                  "' is not a folder (the dashboard's files, web/ in the source tree; '' serves none)");
+    LOG_WARNING << "no dashboard: " << c.server.web_root
+                << " is not a folder; give --web-root DIR (a copy of the source tree's web/) to serve it";
+    c.server.web_root.clear();
+  }
   ANCHORING_RETURN_IF_ERROR(server::CheckServerOptions(c.server));  // before the long start-up
   c.data_dir = vm.count("data-dir") ? vm["data-dir"].as<std::string>() : DefaultDataDir();
   c.db = vm.count("db") ? vm["db"].as<std::string>() : c.data_dir + "/anchord.db";

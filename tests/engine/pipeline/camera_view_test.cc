@@ -6,6 +6,7 @@
 
 #include <thread>
 
+#include "anchoring/pipeline/camera_view.h"
 #include "anchoring/pipeline/engine.h"
 #include "anchoring/pipeline/source_factory.h"
 #include "anchoring/sensor/image_codec.h"
@@ -81,6 +82,71 @@ TEST(CameraViewTest, TheLastFrameWithABoxUnderEachObservedAnchor) {
   EXPECT_EQ(static_cast<unsigned char>((*jpeg)[0]), 0xFF);
   EXPECT_EQ(static_cast<unsigned char>((*jpeg)[1]), 0xD8);
   EXPECT_EQ(static_cast<unsigned char>(jpeg->back()), 0xD9);
+}
+
+// The boxes of one frame, from the anchorer's bindings and the feedback's
+// merges (found in review: a fragment and the anchor it joined, both seen,
+// gave two boxes under one id; a chain of merges lost its box).
+TEST(CameraViewTest, OneBoxPerAnchorThroughMerges) {
+  Frame frame = Frame::Organized(4, 3, Intrinsics{});
+  PerceptSet percepts;
+  percepts.stamp = TimeFromSeconds(10);
+  for (int i = 0; i < 5; ++i) {
+    Percept p;
+    p.index = PerceptIndex(i);
+    p.image_box = {10 * i, 0, 5, 5};
+    percepts.percepts.push_back(p);
+  }
+  anchors::AnchorDelta delta;
+  // bowl-1 has its own percept 0 and takes fragment bowl-2's (1) by merge;
+  // spoon-3 joins spoon-2, which joins spoon-1 (percept 2 only); cup-1 is
+  // bound twice (percepts 3 and 4: the first counts); knife-1 is gone.
+  delta.bindings = {{AnchorId("bowl-2"), PerceptIndex(1)}, {AnchorId("bowl-1"), PerceptIndex(0)},
+                    {AnchorId("spoon-3"), PerceptIndex(2)}, {AnchorId("cup-1"), PerceptIndex(3)},
+                    {AnchorId("cup-1"), PerceptIndex(4)},   {AnchorId("knife-1"), PerceptIndex(4)},
+                    {AnchorId("fork-1"), PerceptIndex(9)}};  // no such percept
+  auto merge = [](const char* from, const char* into) {
+    anchors::AnchorDelta d;
+    d.events.push_back({anchors::EventKind::kMerge, AnchorId(from), TimeFromSeconds(10), {{"into", into}}});
+    return d;
+  };
+  const std::vector<anchors::AnchorDelta> repairs = {merge("bowl-2", "bowl-1"), merge("spoon-3", "spoon-2"),
+                                                     merge("spoon-2", "spoon-1")};
+  anchors::AnchorSet set;
+  for (const char* id : {"bowl-1", "cup-1", "fork-1", "spoon-1"}) {
+    anchors::Anchor a;
+    a.anchor_id = AnchorId(id);
+    a.category = std::string(id).substr(0, std::string(id).find('-'));
+    set.anchors.push_back(a);
+  }
+  const std::shared_ptr<CameraView> view = MakeCameraView(frame, percepts, delta, repairs, set);
+  EXPECT_EQ(view->stamp, percepts.stamp);
+  EXPECT_EQ(view->width, 4);
+  EXPECT_EQ(view->pixels.size(), 12u);
+  ASSERT_EQ(view->boxes.size(), 3u);
+  EXPECT_EQ(view->boxes[0].anchor_id, AnchorId("bowl-1"));
+  EXPECT_EQ(view->boxes[0].box.x, 0);  // its own percept, not the fragment's
+  EXPECT_EQ(view->boxes[0].category, "bowl");
+  EXPECT_EQ(view->boxes[1].anchor_id, AnchorId("cup-1"));
+  EXPECT_EQ(view->boxes[1].box.x, 30);
+  EXPECT_EQ(view->boxes[2].anchor_id, AnchorId("spoon-1"));
+  EXPECT_EQ(view->boxes[2].box.x, 20);  // through the chain
+}
+
+// The stats' table plane holds still through the fit's noise (found with the
+// dashboard: its map wiggled by 2 cm as each frame's plane was published).
+TEST(CameraViewTest, TheTablePlaneMovesOnlyByMoreThanADegreeOrACentimetre) {
+  const Eigen::Vector4f table(0, -0.8f, -0.6f, 0.9f);
+  EXPECT_FALSE(TableMoved(table, table));
+  EXPECT_FALSE(TableMoved(table, 2 * table));  // the same plane, scaled
+  EXPECT_FALSE(TableMoved(table, Eigen::Vector4f(0, -0.8f, -0.6f, 0.905f)));
+  EXPECT_TRUE(TableMoved(table, Eigen::Vector4f(0, -0.8f, -0.6f, 0.92f)));
+  const float a = 0.03f;  // 1.7 degrees about x
+  const Eigen::Vector4f tilted(0, -0.8f * std::cos(a) + 0.6f * std::sin(a), -0.8f * std::sin(a) - 0.6f * std::cos(a), 0.9f);
+  EXPECT_TRUE(TableMoved(table, tilted));
+  const float b = 0.01f;  // 0.6 degrees
+  EXPECT_FALSE(TableMoved(table, Eigen::Vector4f(0, -0.8f * std::cos(b) + 0.6f * std::sin(b),
+                                                 -0.8f * std::sin(b) - 0.6f * std::cos(b), 0.9f)));
 }
 
 TEST(CameraViewTest, EncodeJpegRefusesAMismatchedImage) {

@@ -32,6 +32,7 @@
 #include "anchoring/history/store.h"
 #include "anchoring/learning/experiment.h"
 #include "anchoring/learning/recognizer.h"
+#include "anchoring/pipeline/camera_view.h"
 #include "anchoring/perception/description.h"
 #include "anchoring/perception/perceiver.h"
 #include "anchoring/pipeline/training_jobs.h"
@@ -153,25 +154,19 @@ struct EngineStatus {
   /// sending shows here before its source reports a failure.
   std::optional<double> last_frame_age_s;
   /// The last table found, n . p + d = 0 in the camera frame, n pointing up
-  /// (PerceptSet::table_plane); nullopt while none has been seen.
+  /// (PerceptSet::table_plane); nullopt while none has been seen. Kept
+  /// until a new one differs by more than kTableMovedRadians or kTableMovedM
+  /// (TableMoved), so that a map drawn on it holds still through the
+  /// fit's frame-to-frame noise.
   std::optional<Eigen::Vector4f> table_plane;
 };
 
-/// The last frame's colour image, with each anchor's 2D box in it: the
-/// dashboard's camera view. Immutable once published, shared across threads.
-struct CameraView {
-  std::uint64_t frame = 0;  // frames_received after this frame
-  Time stamp{};
-  int width = 0;
-  int height = 0;
-  std::vector<Rgb8> pixels;  // row-major; empty when the source gives none (external detections)
-  struct Box {
-    AnchorId anchor_id;
-    std::string category;  // the anchor's, after this frame
-    ImageBox box;          // the bound percept's (Percept::image_box)
-  };
-  std::vector<Box> boxes;  // one per anchor observed in this frame, by anchor id
-};
+inline constexpr float kTableMovedRadians = 0.0175f;  // 1 degree
+inline constexpr float kTableMovedM = 0.01f;
+/// Whether two planes n . p + d = 0 (n need not be unit) differ by more than
+/// kTableMovedRadians between the normals or kTableMovedM in distance from the camera.
+bool TableMoved(const Eigen::Vector4f& before, const Eigen::Vector4f& after);
+
 
 /// One frame's outcome, handed to subscribers (Engine::Subscribe) on the
 /// pipeline thread after the frame is done: its anchor events (anchoring's,
@@ -186,7 +181,6 @@ struct EngineEvent {
   /// Anchors this frame removed (deleted, or merged into another), as they
   /// were when removed: they are no longer in `anchors`.
   std::vector<anchors::Anchor> removed;
-  std::shared_ptr<const CameraView> camera;
   double perception_ms = 0.0;
   double anchoring_ms = 0.0;
 };
@@ -222,7 +216,8 @@ class Engine {
   std::shared_ptr<const anchors::AnchorSet> anchors() const;
   /// The online action recognition now: an immutable snapshot.
   std::shared_ptr<const ActionsSnapshot> actions() const;
-  /// The last frame's image and boxes; null before the first frame.
+  /// The last frame's image and boxes; null before the first frame. Set
+  /// before the frame's listeners are called (so they may read it).
   std::shared_ptr<const CameraView> camera() const;
   /// One anchor: from the live snapshot, else (deleted ones) from the history.
   /// kNotFound when no anchor ever had that id.
@@ -312,12 +307,6 @@ class Engine {
   /// events (kAction) for the history.
   std::vector<anchors::AnchorEvent> RecognizeActions(const PerceptSet& percepts, const anchors::AnchorSet& set);
   double FrameRateLocked() const;
-  /// After the frame's anchoring and repairs: its image (moved out of
-  /// `frame`) and a box per anchor observed in it.
-  static std::shared_ptr<CameraView> MakeCameraView(Frame& frame, const PerceptSet& percepts,
-                                                    const anchors::AnchorDelta& delta,
-                                                    const std::vector<anchors::AnchorDelta>& repairs,
-                                                    const anchors::AnchorSet& anchors);
 
   EngineOptions options_;
   Clock& clock_;

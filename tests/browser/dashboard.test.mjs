@@ -256,7 +256,8 @@ async function run() {
   console.log(`ok: camera ok, ${boxIds.length} boxes`);
 
   // (c) the map moves: sample the markers, between two REST reads, until an
-  // object (not a hand) has moved >= 2 cm on the map. Every marker must be an
+  // object (not a hand) has moved >= 5 cm on the map (a still object's centroid
+  // jitters by 1-2 cm as the hand occludes it). Every marker must be an
   // anchor, and the distances between markers must be the REST positions'
   // distances on the table plane: between two anchors that REST shows still
   // over the last LAG s, and between a still one and a moving one at one of
@@ -300,10 +301,15 @@ async function run() {
         continue;
       }
       unknownSince.delete(m.id);
+      // Motion is measured from the first sample after LAG ms of REST reads,
+      // where the distances below hold the markers to REST: in one run the
+      // page, just loaded, still drew the spoon where it was acquired 22 cm
+      // away while REST had it at the bowl (a motion REST never saw).
+      if (restLog[0].at > at - LAG) continue;
       if (!firstSeen.has(m.id)) firstSeen.set(m.id, { ...m, at, rest: a.position });
       const f = firstSeen.get(m.id);
       const d = Math.hypot(m.x - f.x, m.y - f.y);
-      if (a.category !== 'hand' && d >= 0.02 && !moved)
+      if (a.category !== 'hand' && d >= 0.05 && !moved)
         moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, restFirst: f.rest, restNow: a.position };
     }
     // REST positions of the last LAG ms, per anchor; still = within 5 mm.
@@ -335,11 +341,11 @@ async function run() {
     }
     if (moved && counts.still > 0 && counts.movedAnchor > 0) break;
   }
-  check(moved, `no object (other than a hand) moved 2 cm on the map in ${samples.length} samples over 20 s`);
+  check(moved, `no object (other than a hand) moved 5 cm on the map in ${samples.length} samples over 20 s`);
   check(counts.still > 0, 'no two still anchors on the map with REST positions: no distance to compare');
   check(counts.movedAnchor > 0, `the moving ${moved.id} was never compared with a still anchor`);
   const restMoved = dist3(moved.restFirst, moved.restNow);
-  check(restMoved >= 0.01, `${moved.id} moved ${moved.d.toFixed(3)} m on the map but ${restMoved.toFixed(3)} m in /api/v1/anchors`);
+  check(restMoved >= 0.025, `${moved.id} moved ${moved.d.toFixed(3)} m on the map but ${restMoved.toFixed(3)} m in /api/v1/anchors`);
   const table = await probe.evaluate(() => window.table);
   const trails = samples.at(-1).markers.filter((m) => m.hasTrail).length;
   console.log(`ok: ${moved.id} (${moved.category}) moved ${(moved.d * 100).toFixed(1)} cm on the map in ${moved.seconds.toFixed(1)} s ` +

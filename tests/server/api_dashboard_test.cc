@@ -239,7 +239,7 @@ TEST_F(CameraTest, CameraMessagesOnlyForClientsThatAsk) {
     }
   }
   EXPECT_GE(cameras, 5);
-  EXPECT_LE(cameras, 27);  // 10 a second for 2.5 s, plus scheduling slack
+  EXPECT_LE(cameras, 32);  // 10 a second for 2.5 s, plus those queued before and a catch-up after a stall
   ASSERT_TRUE(camera.is_object());
   EXPECT_EQ(camera["width"], 640);
   EXPECT_EQ(camera["height"], 480);

@@ -84,9 +84,9 @@ void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
     for (const auto& [key, weak] : sessions_) sessions.push_back(weak);
   }
   // The camera image: only for sessions that asked, and at most
-  // kCameraMessageRate a second whatever the frame rate.
-  // The newest view, not this event's: a hub that fell behind sends the
-  // latest image, and queued events hold no pixels.
+  // kCameraMessageRate a second whatever the frame rate. The newest view,
+  // not this event's: a hub that fell behind sends the latest image, and
+  // queued events hold no pixels.
   const auto now = std::chrono::steady_clock::now();
   if (now >= next_camera_) {
     bool wanted = false;
@@ -98,10 +98,12 @@ void EventHub::OnFrame(std::shared_ptr<const pipeline::EngineEvent> event) {
       if (jpeg.ok()) {
         messages.push_back(CameraMessage(*view, **jpeg));
         last_camera_frame_ = view->frame;
-        // Every 1/kCameraMessageRate s on average, whatever the frame period.
+        // Every 1/kCameraMessageRate s on average, whatever the frame period
+        // (a grid of deadlines; the first frame at or after one sends), and
+        // no burst after a stall: the next deadline is at least half a period away.
         const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
             std::chrono::duration<double>(1.0 / kCameraMessageRate));
-        next_camera_ = std::max(next_camera_ + period, now - period / 2);
+        next_camera_ = std::max(next_camera_ + period, now + period / 2);
       } else {
         LOG_WARNING << "stream: no camera image for frame " << view->frame << ": " << jpeg.status();
       }

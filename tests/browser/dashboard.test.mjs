@@ -310,7 +310,7 @@ async function run() {
       const f = firstSeen.get(m.id);
       const d = Math.hypot(m.x - f.x, m.y - f.y);
       if (a.category !== 'hand' && d >= 0.05 && !moved)
-        moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, restFirst: f.rest, restNow: a.position };
+        moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, firstAt: f.at, restNow: a.position };
     }
     // REST positions of the last LAG ms, per anchor; still = within 5 mm.
     const recent = restLog.filter((r) => r.at >= at - LAG);
@@ -344,7 +344,12 @@ async function run() {
   check(moved, `no object (other than a hand) moved 5 cm on the map in ${samples.length} samples over 20 s`);
   check(counts.still > 0, 'no two still anchors on the map with REST positions: no distance to compare');
   check(counts.movedAnchor > 0, `the moving ${moved.id} was never compared with a still anchor`);
-  const restMoved = dist3(moved.restFirst, moved.restNow);
+  // REST must have seen that motion too: over the same samples and the LAG
+  // before them, since the page draws the stream later than REST answers (on
+  // a loaded machine up to about 2 s: a clean clone once had the spoon reach
+  // the bowl in REST before the first sample, and on the map after it).
+  const restMoved = Math.max(0, ...restLog.filter((r) => r.at >= moved.firstAt - LAG && r.byId.has(moved.id))
+    .map((r) => r.byId.get(moved.id).position).filter(Boolean).map((p) => dist3(p, moved.restNow)));
   check(restMoved >= 0.025, `${moved.id} moved ${moved.d.toFixed(3)} m on the map but ${restMoved.toFixed(3)} m in /api/v1/anchors`);
   const table = await probe.evaluate(() => window.table);
   const trails = samples.at(-1).markers.filter((m) => m.hasTrail).length;

@@ -113,12 +113,12 @@ export class Stream {
     if (this.supports(type)) this.send({ type: 'unsubscribe', types: [type] });
   }
 
+  // The whole list again: after the unsubscribe the client is back on the
+  // daemon's default types, from which a subscribe keeps only those listed
+  // (README "The stream"), so subscribing to [type] alone would drop the rest.
   resume(type) {
     if (!this.paused.delete(type)) return;
-    if (this.supports(type)) {
-      this.sentTypes = [type];  // after the first subscribe, a subscribe adds its types
-      this.send({ type: 'subscribe', types: [type] });
-    }
+    if (this.supports(type)) this.subscribe();
   }
 
   send(message) {

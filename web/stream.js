@@ -113,9 +113,9 @@ export class Stream {
     if (this.supports(type)) this.send({ type: 'unsubscribe', types: [type] });
   }
 
-  // The whole list again: after the unsubscribe the client is back on the
-  // daemon's default types, from which a subscribe keeps only those listed
-  // (README "The stream"), so subscribing to [type] alone would drop the rest.
+  // The whole list again, so that the subscription is what subscribe() says
+  // whatever the daemon's rules for a partial list (an older daemon narrowed
+  // to [type] alone; README "The stream").
   resume(type) {
     if (!this.paused.delete(type)) return;
     if (this.supports(type)) this.subscribe();

@@ -186,8 +186,13 @@ void WebSocketSession::HandleClientMessage(const std::string& text) {
       included_.clear();
       excluded_.clear();
     }
-    // From the default (or every type), a subscribe keeps only those listed; afterwards it adds.
-    if (types) types_ = (types_ == DefaultStreamTypes() || types_.all()) ? *types : (types_ | *types);
+    // From the default (or every type), a subscribe that names a default type
+    // keeps only those listed; afterwards, or naming opt-in types only
+    // (camera), it adds them: {"types": ["camera"]} never drops the anchors.
+    if (types) {
+      const bool narrows = (*types & DefaultStreamTypes()).any() && (types_ == DefaultStreamTypes() || types_.all());
+      types_ = narrows ? *types : (types_ | *types);
+    }
     if (ids) {
       if (all_anchors_ && excluded_.empty()) {
         all_anchors_ = false;

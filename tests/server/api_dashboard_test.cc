@@ -266,6 +266,15 @@ TEST_F(CameraTest, CameraMessagesOnlyForClientsThatAsk) {
   m = json::object();
   for (int i = 0; i < 200 && m.value("type", "") != "subscribed"; ++i) m = ws.Read();
   EXPECT_EQ(m["types"], json({"stats"}));
+  // Found with the dashboard: a client back on the default types that asks
+  // for the camera alone keeps the anchors (opt-in types add, never narrow).
+  StreamClient fresh(server_->port());
+  EXPECT_EQ(fresh.Read()["type"], "snapshot");
+  fresh.Write(R"({"type":"subscribe","types":["camera"]})");
+  m = json::object();
+  for (int i = 0; i < 200 && m.value("type", "") != "subscribed"; ++i) m = fresh.Read();
+  EXPECT_EQ(m["types"], json({"anchor.acquired", "anchor.reacquired", "anchor.tracked", "anchor.lost", "anchor.deleted",
+                              "anchor.merged", "anchor.relabelled", "action.predicted", "stats", "camera"}));
 }
 
 TEST(CameraWithoutImagesTest, ASourceOfDetectionsHasNoImage) {

@@ -4,7 +4,8 @@
 //    <= 1 cm (against the centroid of the object's truly visible points);
 //  - the tracker keeps the manipulated objects through contact (the spoon in
 //    the bowl, the knife in the lemon) and the hand's occlusions, with a
-//    median displacement error <= 1.5 cm, and never loses them.
+//    median displacement error <= 1.5 cm, and never loses them. On seed 5
+//    only: other seeds lose the spoon and the knife (README.md, Known gaps).
 #include <gtest/gtest.h>
 
 #include <algorithm>

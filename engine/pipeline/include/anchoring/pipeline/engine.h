@@ -32,9 +32,9 @@
 #include "anchoring/history/store.h"
 #include "anchoring/learning/experiment.h"
 #include "anchoring/learning/recognizer.h"
-#include "anchoring/pipeline/camera_view.h"
 #include "anchoring/perception/description.h"
 #include "anchoring/perception/perceiver.h"
+#include "anchoring/pipeline/camera_view.h"
 #include "anchoring/pipeline/training_jobs.h"
 #include "anchoring/sensor/frame_source.h"
 
@@ -166,7 +166,6 @@ inline constexpr float kTableMovedM = 0.01f;
 /// Whether two planes n . p + d = 0 (n need not be unit) differ by more than
 /// kTableMovedRadians between the normals or kTableMovedM in distance from the camera.
 bool TableMoved(const Eigen::Vector4f& before, const Eigen::Vector4f& after);
-
 
 /// One frame's outcome, handed to subscribers (Engine::Subscribe) on the
 /// pipeline thread after the frame is done: its anchor events (anchoring's,

@@ -73,18 +73,34 @@ AnchorFeedback::AnchorFeedback(std::shared_ptr<const learning::LoadedModel> mode
   ANCHORING_THROW_UNLESS(options_.reach_m > 0, options_.reach_m);
 }
 
+double AnchorFeedback::Affords(const std::string& category, const std::string& action, const std::string& partner) {
+  if (category.empty() || action.empty()) return 0.0;
+  const auto key = std::make_pair(category, action);
+  auto it = affords_cache_.find(key);
+  if (it == affords_cache_.end())
+    it = affords_cache_.emplace(key, knowledge_.affords ? knowledge_.affords(category, action) : 0.0).first;
+  // Experience: the share of the action's training episodes done by this
+  // category with the partner's.
+  return std::max(it->second, learning::TookPartWith(model_->participants, action, category, partner));
+}
+
+double AnchorFeedback::Experience(const std::string& category, const std::string& partner) const {
+  double best = 0.0;
+  for (const std::string& action : model_->classes)
+    best = std::max(best, learning::TookPartWith(model_->participants, action, category, partner));
+  return best;
+}
+
 double AnchorFeedback::Knowledge(const std::string& category, const std::string& action,
                                  const std::string& partner_category) {
-  auto cached = [](auto& cache, const auto& fn, const std::string& x, const std::string& y) {
-    if (!fn || x.empty() || y.empty()) return 0.0;
-    const auto key = std::make_pair(x, y);
-    if (const auto it = cache.find(key); it != cache.end()) return it->second;
-    return cache[key] = fn(x, y);
-  };
   // A pair of two objects of one category is no evidence of their relation.
-  const double related =
-      category == partner_category ? 0.0 : cached(related_cache_, knowledge_.related, category, partner_category);
-  return options_.affordance_weight * cached(affords_cache_, knowledge_.affords, category, action) +
+  double related = 0.0;
+  if (knowledge_.related && !category.empty() && !partner_category.empty() && category != partner_category) {
+    const auto key = std::make_pair(category, partner_category);
+    const auto it = related_cache_.find(key);
+    related = it != related_cache_.end() ? it->second : (related_cache_[key] = knowledge_.related(category, partner_category));
+  }
+  return options_.affordance_weight * Affords(category, action, partner_category) +
          options_.relatedness_weight * related;
 }
 
@@ -201,27 +217,43 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
           const anchors::Anchor* l = anchors.Find(l_id);
           if (!l || l_id == y->anchor_id) continue;
           // The classifier must not rule out that N is L: same category, or
-          // L's category has a share of N's distribution.
+          // L's category has a share of N's distribution. Or the action
+          // overrules it (the paper's nematode): N's category does not afford
+          // the action recognised on N's pair, and L's does.
           const auto share = x->category_distribution.find(l->category);
-          if (l->category != x->category &&
-              (share == x->category_distribution.end() || share->second < options_.min_alternative))
-            continue;
+          const bool classifier_allows = l->category == x->category ||
+                                         (share != x->category_distribution.end() &&
+                                          share->second >= options_.min_alternative);
+          // Overruling needs experience: N's category never did the action
+          // with P's in training, L's did act with P's, and the joined
+          // trajectory reads as such an action.
+          const bool action_overrules =
+              learning::TookPartWith(model_->participants, action, x->category, y->category) < kAffordsAt &&
+              Experience(l->category, y->category) >= kAffordsAt;
+          if (!classifier_allows && !action_overrules) continue;
           Trajectory joined;
           Append(joined, *l, to_table);
           Append(joined, *x, to_table);
           const std::optional<learning::PairRecognition> r = ClassifyPair(joined, l->category, partner, y->category);
           if (!r) continue;
-          const auto [merged, merged_label] = BestReading(r->mean, {l->category, x->category}, y->category);
+          const auto [merged, merged_label] =
+              BestReading(r->mean, classifier_allows ? std::vector<std::string>{l->category, x->category}
+                                                     : std::vector<std::string>{l->category},
+                          y->category);
           const double score = merged + options_.merge_prior;
           if (score < alone || (best && score <= best->score)) continue;
           const std::string& merged_action = model_->classes[static_cast<std::size_t>(merged_label)];
+          if (!classifier_allows &&
+              learning::TookPartWith(model_->participants, merged_action, l->category, y->category) < kAffordsAt)
+            continue;
           FeedbackDecision d;
           d.kind = FeedbackDecision::Kind::kMerge;
           d.anchor = x->anchor_id;
           d.into = l_id;
-          // The category that the action and commonsense favour; L's on a tie.
-          d.category = Knowledge(x->category, merged_action, y->category) >
-                               Knowledge(l->category, merged_action, y->category)
+          // The category that the action and commonsense favour; L's on a
+          // tie, and when the action overruled the classifier.
+          d.category = classifier_allows && Knowledge(x->category, merged_action, y->category) >
+                                                Knowledge(l->category, merged_action, y->category)
                            ? x->category
                            : l->category;
           d.action = merged_action;
@@ -241,7 +273,7 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
       // No fragment: the classifier's second opinion, if commonsense prefers it.
       if (!knowledge_.affords) continue;
       decided_.insert(x->anchor_id);
-      const double own = knowledge_.affords(x->category, action);
+      const double own = Affords(x->category, action, y->category);
       if (own >= kAffordsAt) continue;
       std::optional<std::pair<double, std::string>> better;
       // The alternative must also be closer kin to the partner than the
@@ -252,7 +284,7 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
       const double own_related = related(x->category);
       for (const auto& [category, share] : x->category_distribution) {
         if (category == x->category || share < options_.min_alternative || ignored(category)) continue;
-        const double a = knowledge_.affords(category, action);
+        const double a = Affords(category, action, y->category);
         if (a >= kAffordsAt && related(category) > own_related && (!better || a > better->first))
           better = std::pair{a, category};
       }

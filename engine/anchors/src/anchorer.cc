@@ -15,6 +15,17 @@ std::string MakeSymbol(const std::string& category, std::uint64_t number) {
   return symbol + "-" + std::to_string(number);
 }
 
+std::string CategoryOfSymbol(const std::string& symbol) {
+  const std::size_t dash = symbol.rfind('-');
+  if (dash == std::string::npos || dash == 0 || dash + 1 == symbol.size() ||
+      !std::all_of(symbol.begin() + static_cast<std::ptrdiff_t>(dash) + 1, symbol.end(),
+                   [](char c) { return c >= '0' && c <= '9'; }))
+    return "";
+  std::string category = symbol.substr(0, dash);
+  std::replace(category.begin(), category.end(), '-', '_');
+  return category;
+}
+
 Anchorer::Anchorer(AnchorerOptions options, std::vector<std::unique_ptr<VolatileAttributeExtractor>> extra)
     : options_(options), extra_attributes_(std::move(extra)), snapshot_(std::make_shared<AnchorSet>()) {
   ANCHORING_THROW_UNLESS(options_.th_obj > 0 && options_.th_obj < 1, options_.th_obj);

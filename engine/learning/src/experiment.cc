@@ -10,6 +10,22 @@ namespace anchoring::learning {
 
 const char* SplitName(Split s) { return s == Split::kRandom ? "random" : "by-scenario"; }
 
+Participants CountParticipants(const std::vector<LabelledTrajectory>& episodes, const std::vector<std::string>& classes) {
+  std::map<std::string, int> named;  // per class: episodes that name both categories
+  Participants out;
+  for (const LabelledTrajectory& e : episodes) {
+    if (e.categories.size() != 2 || e.categories[0].empty() || e.categories[1].empty() || e.label < 0 ||
+        static_cast<std::size_t>(e.label) >= classes.size())
+      continue;
+    const std::string& action = classes[static_cast<std::size_t>(e.label)];
+    ++named[action];
+    out[action][std::minmax(e.categories[0], e.categories[1])] += 1.0;
+  }
+  for (auto& [action, pairs] : out)
+    for (auto& [pair, share] : pairs) share /= named[action];
+  return out;
+}
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;

@@ -1,5 +1,6 @@
 #include "anchoring/learning/model.h"
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -46,7 +47,7 @@ Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const Mo
 }
 
 Status SaveModel(const ActionModel& model, const std::vector<std::string>& classes, const Preprocessing& p,
-                 const std::filesystem::path& path) {
+                 const std::filesystem::path& path, const Participants& participants) {
   nlohmann::json j;
   j["format"] = kFormat;
   j["version"] = kVersion;
@@ -56,6 +57,11 @@ Status SaveModel(const ActionModel& model, const std::vector<std::string>& class
                         {"velocity_limit", p.velocity_limit}, {"mean", VectorJson(p.mean)},
                         {"stddev", VectorJson(p.stddev)}};
   j["model"] = nlohmann::json::parse(model.Serialize());
+  if (!participants.empty()) {
+    nlohmann::json& out = j["participants"] = nlohmann::json::object();
+    for (const auto& [action, pairs] : participants)
+      for (const auto& [pair, share] : pairs) out[action].push_back({pair.first, pair.second, share});
+  }
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
@@ -67,6 +73,39 @@ Status SaveModel(const ActionModel& model, const std::vector<std::string>& class
   std::filesystem::rename(tmp, path, ec);
   if (ec) return UnavailableError("model: cannot rename " + tmp.string() + ": " + ec.message());
   return OkStatus();
+}
+
+double TookPart(const Participants& participants, const std::string& action, const std::string& category) {
+  const auto it = participants.find(action);
+  if (it == participants.end()) return 0.0;
+  double share = 0.0;  // each episode has one pair: the pairs' shares add up
+  for (const auto& [pair, s] : it->second)
+    if (pair.first == category || pair.second == category) share += s;
+  return std::min(1.0, share);
+}
+
+double TookPartWith(const Participants& participants, const std::string& action, const std::string& a,
+                    const std::string& b) {
+  const auto it = participants.find(action);
+  if (it == participants.end()) return 0.0;
+  const auto pair = it->second.find(std::minmax(a, b));
+  return pair == it->second.end() ? 0.0 : pair->second;
+}
+
+Eigen::VectorXf WithExperience(const Participants& participants, const std::vector<std::string>& classes,
+                               const std::string& a, const std::string& b, const Eigen::VectorXf& probabilities) {
+  if (participants.empty() || static_cast<std::size_t>(probabilities.size()) != classes.size()) return probabilities;
+  Eigen::VectorXf weights(probabilities.size());
+  double seen = 0;
+  for (Eigen::Index k = 0; k < probabilities.size(); ++k) {
+    const double share = TookPartWith(participants, classes[static_cast<std::size_t>(k)], a, b);
+    seen += share;
+    weights[k] = static_cast<float>(share + kExperienceFloor);
+  }
+  if (seen == 0) return probabilities;
+  Eigen::VectorXf out = probabilities.cwiseProduct(weights);
+  const float total = out.sum();
+  return total > 0 ? Eigen::VectorXf(out / total) : probabilities;
 }
 
 Result<LoadedModel> LoadModel(const std::filesystem::path& path) {
@@ -103,6 +142,19 @@ Result<LoadedModel> LoadModel(const std::filesystem::path& path) {
     if (!model.ok()) return fail(model.status().message());
     out.model = std::move(model).value();
     ANCHORING_RETURN_IF_ERROR(out.model->Deserialize(j.at("model").dump()));
+    if (j.contains("participants")) {
+      for (const auto& [action, pairs] : j.at("participants").get<std::map<std::string, nlohmann::json>>())
+        for (const nlohmann::json& entry : pairs) {
+          if (!entry.is_array() || entry.size() != 3) return fail("participants." + action + ": [a, b, share] entries");
+          const std::string first = entry[0].get<std::string>(), second = entry[1].get<std::string>();
+          const auto [a, b] = std::minmax(first, second);  // references to the two above
+          const double share = entry[2].get<double>();
+          if (!(share >= 0.0 && share <= 1.0))
+            return fail("participants." + action + "." + a + "+" + b + ": a share in [0, 1], not " +
+                        std::to_string(share));
+          out.participants[action][{a, b}] = share;
+        }
+    }
   } catch (const nlohmann::json::exception& e) {
     return fail(e.what());
   }

@@ -178,7 +178,8 @@ Result<std::vector<learning::LabelledTrajectory>> Labelled(const std::vector<Act
   for (const ActionEpisode& e : episodes) {
     const auto it = std::find(classes.begin(), classes.end(), e.action);
     if (it == classes.end()) return DataLossError("unknown action '" + e.action + "'");
-    out.push_back({e.trajectory, static_cast<int>(it - classes.begin()), e.scenario + "-" + std::to_string(e.seed)});
+    out.push_back({e.trajectory, static_cast<int>(it - classes.begin()), e.scenario + "-" + std::to_string(e.seed),
+                   {anchors::CategoryOfSymbol(e.anchor_a), anchors::CategoryOfSymbol(e.anchor_b)}});
   }
   if (out.empty()) return DataLossError("no episodes");
   return out;

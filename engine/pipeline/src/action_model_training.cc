@@ -46,7 +46,7 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
   say("action model: fitting " + options.kind + " on " + std::to_string(episodes.size()) + " episodes");
   ANCHORING_ASSIGN_OR_RETURN(FittedActionModel fitted, FitActionModel(data, request, {}, dataset.stop));
   ANCHORING_RETURN_IF_ERROR(learning::SaveModel(*fitted.model->model, fitted.model->classes,
-                                                fitted.model->preprocessing, path));
+                                                fitted.model->preprocessing, path, fitted.model->participants));
   char line[200];
   std::snprintf(line, sizeof line,
                 "action model: %s saved to %s after %.0f s; test %.1f%% per sample (random split)",

@@ -272,8 +272,12 @@ Result<learning::LabelledTrajectory> EpisodeTrajectory(const history::EpisodeRec
     return FailedPreconditionError("episode " + std::to_string(episode.episode_id) + " has an unknown action '" +
                                    episode.action + "'");
   int slots = 0;
-  for (const history::EpisodeAnchor& a : episode.anchors)
+  std::string categories[2];
+  for (const history::EpisodeAnchor& a : episode.anchors) {
     slots += a.trajectory_slot == "mover" || a.trajectory_slot == "partner";
+    if (a.trajectory_slot == "mover") categories[0] = a.category;
+    if (a.trajectory_slot == "partner") categories[1] = a.category;
+  }
   if (slots < 2)
     return FailedPreconditionError("episode " + std::to_string(episode.episode_id) +
                                    " does not name two anchors (a mover and a partner)")
@@ -281,6 +285,7 @@ Result<learning::LabelledTrajectory> EpisodeTrajectory(const history::EpisodeRec
   learning::LabelledTrajectory out;
   out.label = static_cast<int>(it - classes.begin());
   out.group = "episode-" + std::to_string(episode.episode_id);
+  out.categories = {categories[0], categories[1]};
   // Both lists are oldest first: walk them together, keeping common stamps.
   std::size_t i = 0, j = 0;
   while (i < mover.size() && j < partner.size()) {

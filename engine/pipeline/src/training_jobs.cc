@@ -33,6 +33,7 @@ Result<FittedActionModel> FitActionModel(const TrainingData& data, const TrainRe
   loaded->model = std::move(model);
   loaded->classes = data.classes;
   loaded->preprocessing = prepared.preprocessing;
+  loaded->participants = learning::CountParticipants(data.episodes, data.classes);
   out.model = std::move(loaded);
   return out;
 }
@@ -201,7 +202,8 @@ void TrainingJobs::Run(std::uint64_t id, std::stop_token stop) {
   const std::filesystem::path path = models_dir_ / (name + ".json");
   std::error_code ec;
   std::filesystem::create_directories(models_dir_, ec);
-  if (Status saved = learning::SaveModel(*fitted->model->model, fitted->model->classes, fitted->model->preprocessing, path);
+  if (Status saved = learning::SaveModel(*fitted->model->model, fitted->model->classes, fitted->model->preprocessing, path,
+                                          fitted->model->participants);
       !saved.ok())
     return fail(saved);
   // The model is live before the job says succeeded, so that a client that

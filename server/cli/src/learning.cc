@@ -179,7 +179,8 @@ int RunTrain(const po::variables_map& vm) {
     std::cerr << "anchord train: " << run.status().message() << "\n";
     return kExitFailure;
   }
-  const Status saved = learning::SaveModel(*run->model, ActionClasses(), run->preprocessing, vm["out"].as<std::string>());
+  const Status saved = learning::SaveModel(*run->model, ActionClasses(), run->preprocessing, vm["out"].as<std::string>(),
+                                           learning::CountParticipants(*episodes, ActionClasses()));
   if (!saved.ok()) {
     std::cerr << "anchord train: " << saved.message() << "\n";
     return kExitFailure;

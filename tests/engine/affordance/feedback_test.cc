@@ -212,5 +212,49 @@ TEST(FeedbackTest, AnAnchorThatDoesNotAffordTheActionTakesItsSecondCategoryThatD
   EXPECT_TRUE(blind.Update(set, {stir}, TimeFromSeconds(3), Identity).empty());
 }
 
+// The paper's nematode, read with confidence (a cheese fragment read as a
+// wooden spoon at 0.95 is the simulator's case): the classifier rules out
+// that it is the lost spoon, but in training nematodes never did the
+// recognised action with a soup bowl and spoons stirred one, and the joined
+// trajectory reads as stirring: experience overrules the classifier.
+// Experience alone, without commonsense.
+TEST(FeedbackTest, TheRecognisedActionOverrulesAConfidentMisreading) {
+  auto experienced = std::make_shared<learning::LoadedModel>();
+  {
+    const auto m = Model();
+    experienced->model = std::make_unique<CountingModel>();
+    experienced->classes = m->classes;
+    experienced->preprocessing = m->preprocessing;
+    experienced->participants = {{"stir", {{{"soup_bowl", "wooden_spoon"}, 1.0}}}, {"put", {{{"cup", "plate"}, 1.0}}}};
+  }
+  anchors::Anchor sure = Nematode(4.5, 6);
+  sure.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
+  const anchors::AnchorSet set =
+      Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), sure, Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  learning::PairRecognition stir = FragmentPair();
+  stir.mean = Eigen::Vector2f(0.8f, 0.2f);
+  AnchorFeedback feedback(experienced, CommonSense{});
+  const std::vector<FeedbackDecision> d = feedback.Update(set, {stir}, TimeFromSeconds(6), Identity);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].kind, FeedbackDecision::Kind::kMerge);
+  EXPECT_EQ(d[0].anchor.value(), "nematode-1");
+  EXPECT_EQ(d[0].into.value(), "wooden-spoon-1");
+  EXPECT_EQ(d[0].category, "wooden_spoon");
+  // Even announced as putting (the fragment alone is short): the joined one stirs.
+  AnchorFeedback putting(experienced, CommonSense{});
+  const std::vector<FeedbackDecision> put = putting.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity);
+  ASSERT_EQ(put.size(), 1u);
+  EXPECT_EQ(put[0].into.value(), "wooden-spoon-1");
+  EXPECT_EQ(put[0].action, "stir");
+  // A lost cup never did anything with a soup bowl: the classifier's word stands.
+  AnchorFeedback cup(experienced, CommonSense{});
+  const anchors::AnchorSet lost_cup =
+      Set({Moving("cup-1", "cup", 0, 4), sure, Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  EXPECT_TRUE(cup.Update(lost_cup, {stir}, TimeFromSeconds(6), Identity).empty());
+  // A model without experience (and no commonsense) cannot overrule it.
+  AnchorFeedback inexperienced(Model(), CommonSense{});
+  EXPECT_TRUE(inexperienced.Update(set, {stir}, TimeFromSeconds(6), Identity).empty());
+}
+
 }  // namespace
 }  // namespace anchoring::affordance

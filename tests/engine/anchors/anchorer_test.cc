@@ -68,6 +68,11 @@ TEST(AnchorerTest, SymbolsComeFromTheCategory) {
   EXPECT_EQ(MakeSymbol("coffee_mug", 1), "coffee-mug-1");
   EXPECT_EQ(MakeSymbol("wooden spoon", 12), "wooden-spoon-12");
   EXPECT_EQ(MakeSymbol("", 3), "object-3");
+  EXPECT_EQ(CategoryOfSymbol("coffee-mug-1"), "coffee_mug");
+  EXPECT_EQ(CategoryOfSymbol(MakeSymbol("beer_bottle", 12)), "beer_bottle");
+  EXPECT_EQ(CategoryOfSymbol("coffee-mug"), "");
+  EXPECT_EQ(CategoryOfSymbol("-3"), "");
+  EXPECT_EQ(CategoryOfSymbol("mug-"), "");
   Anchorer anchorer(AnchorerOptions{});
   anchorer.Update(At(0, {MakePercept("", 0, kMugAt)}));
   EXPECT_EQ(anchorer.snapshot()->anchors[0].anchor_id.value(), "object-1");

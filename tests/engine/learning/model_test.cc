@@ -7,6 +7,7 @@
 #include <random>
 
 #include "anchoring/learning/crbm.h"
+#include "anchoring/learning/experiment.h"
 #include "anchoring/learning/hmm.h"
 #include "anchoring/learning/lstm.h"
 #include "anchoring/learning/model.h"
@@ -77,6 +78,60 @@ TEST_P(ModelFileTest, SavedAndLoadedModelPredictsIdentically) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, ModelFileTest, ::testing::Values("hmm", "crbm", "lstm"));
+
+// What took part in each action comes from the training episodes, travels in
+// the model file, and a file without it still loads (with none).
+TEST(ModelFileTest, ParticipantsAreCountedSavedAndLoaded) {
+  std::vector<LabelledTrajectory> episodes(5);
+  episodes[0] = {{}, 0, "stir-1", {"wooden_spoon", "soup_bowl"}};
+  episodes[1] = {{}, 0, "stir-2", {"soup_bowl", "wooden_spoon"}};  // either order: one pair
+  episodes[2] = {{}, 0, "stir-3", {"cup", "soup_bowl"}};
+  episodes[3] = {{}, 1, "put-1", {"cup", "plate"}};
+  episodes[4] = {{}, 1, "put-2", {"cup", ""}};  // does not name both: not counted
+  const Participants participants = CountParticipants(episodes, {"stir", "put"});
+  EXPECT_EQ(participants, (Participants{{"stir", {{{"soup_bowl", "wooden_spoon"}, 2.0 / 3}, {{"cup", "soup_bowl"}, 1.0 / 3}}},
+                                        {"put", {{{"cup", "plate"}, 1.0}}}}));
+  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "soup_bowl"), 1.0);
+  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "wooden_spoon"), 2.0 / 3);
+  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "plate"), 0.0);
+  EXPECT_DOUBLE_EQ(TookPart(participants, "slice", "cup"), 0.0);
+  EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "wooden_spoon", "soup_bowl"), 2.0 / 3);
+  EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "soup_bowl", "wooden_spoon"), 2.0 / 3);
+  EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "cup", "wooden_spoon"), 0.0);
+
+  Result<std::unique_ptr<ActionModel>> model = MakeModel("hmm");
+  ASSERT_TRUE(model.ok());
+  FitOptions fit;
+  fit.max_epochs = 2;
+  ASSERT_TRUE((*model)->Fit(Toy(8, 1), Toy(4, 2), 2, fit).ok());
+  Preprocessing p;
+  p.signals = Signals::kPos;
+  p.mean = Eigen::VectorXf::Zero(2);
+  p.stddev = Eigen::VectorXf::Ones(2);
+  TempDir dir;
+  const std::filesystem::path with = dir.path() / "with.json", without = dir.path() / "without.json";
+  ASSERT_TRUE(SaveModel(**model, {"stir", "put"}, p, with, participants).ok());
+  ASSERT_TRUE(SaveModel(**model, {"stir", "put"}, p, without).ok());
+  Result<LoadedModel> loaded = LoadModel(with);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->participants, participants);
+  loaded = LoadModel(without);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_TRUE(loaded->participants.empty());
+
+  // A share outside [0, 1] is a damaged file, and the message says where.
+  std::ifstream in(with);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "[\"cup\",\"plate\",";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos) << text.substr(0, 200);
+  text.replace(at + key.size(), text.find(']', at) - at - key.size(), "1.5");
+  std::ofstream(with, std::ios::trunc) << text;
+  const Result<LoadedModel> damaged = LoadModel(with);
+  EXPECT_EQ(damaged.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(damaged.status().message().find("participants.put.cup+plate"), std::string::npos)
+      << damaged.status().message();
+}
 
 TEST(ModelSizeTest, ASizeReachesTheModelAndAForeignOneIsRefused) {
   auto lstm = MakeModel("lstm", {.hidden = 7});

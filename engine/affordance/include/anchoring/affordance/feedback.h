@@ -135,6 +135,13 @@ class AnchorFeedback {
     std::vector<AnchorId> older;  // nearest first
     Time appeared{};
   };
+  /// Whether the category affords the action with the partner's, in [0, 1]:
+  /// the larger of commonsense's answer (for the category and action) and
+  /// the action model's experience (the share of the action's training
+  /// episodes done by the two categories).
+  double Affords(const std::string& category, const std::string& action, const std::string& partner);
+  /// The most the action model's experience has of the two categories doing an action together.
+  double Experience(const std::string& category, const std::string& partner) const;
   double Knowledge(const std::string& category, const std::string& action, const std::string& partner_category);
   /// max over actions k of probabilities[k] + the best Knowledge of `categories` for k; and that k.
   std::pair<double, int> BestReading(const Eigen::VectorXf& probabilities, const std::vector<std::string>& categories,

@@ -71,6 +71,9 @@ class VolatileAttributeExtractor {
 
 /// "coffee_mug" -> "coffee-mug-3": the paper's symbol style ("coffee-mug-1").
 std::string MakeSymbol(const std::string& category, std::uint64_t number);
+/// "coffee-mug-3" -> "coffee_mug": the category an anchor had when it was
+/// acquired (hyphens read as underscores). "" for a symbol without a number.
+std::string CategoryOfSymbol(const std::string& symbol);
 
 class Anchorer {
  public:

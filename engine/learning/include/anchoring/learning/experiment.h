@@ -29,7 +29,12 @@ struct LabelledTrajectory {
   Trajectory trajectory;
   int label = -1;     // class index
   std::string group;  // the recorded episode it comes from (e.g. "stir-3"), for kByScenario
+  std::vector<std::string> categories;  // the two objects' categories, when known (a, b)
 };
+
+/// Per class, the share of its episodes whose two objects were of each pair
+/// of categories (episodes that do not name both are not counted).
+Participants CountParticipants(const std::vector<LabelledTrajectory>& episodes, const std::vector<std::string>& classes);
 
 enum class Split { kRandom, kByScenario };
 const char* SplitName(Split s);  // "random", "by-scenario"

@@ -15,9 +15,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <stop_token>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "anchoring/core/status.h"
@@ -103,16 +105,39 @@ struct ModelSize {
 /// that kind's default hyper-parameters but for `size`.
 Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const ModelSize& size = {});
 
+/// What the training episodes showed taking part in each action: per class
+/// name, per pair of object categories (in name order), the share of that
+/// class's episodes whose two objects were of those categories (in [0, 1]).
+/// Experience, beside commonsense, of which objects afford an action and
+/// with which partner (affordance/feedback.h).
+using CategoryPair = std::pair<std::string, std::string>;
+using Participants = std::map<std::string, std::map<CategoryPair, double>>;
+/// The share of `action`'s episodes that an object of `category` took part in.
+double TookPart(const Participants& participants, const std::string& action, const std::string& category);
+/// The share of `action`'s episodes whose two objects were of categories a and b.
+double TookPartWith(const Participants& participants, const std::string& action, const std::string& a,
+                    const std::string& b);
+/// Per-sample class probabilities weighed by experience of the pair's
+/// categories (Bayes with the categories as evidence): class k's weight is
+/// TookPartWith(k, a, b) + kExperienceFloor, then they are normalised. A pair
+/// that took part in no action in training (or a model without
+/// participants) leaves them as they are.
+Eigen::VectorXf WithExperience(const Participants& participants, const std::vector<std::string>& classes,
+                               const std::string& a, const std::string& b, const Eigen::VectorXf& probabilities);
+inline constexpr double kExperienceFloor = 0.1;
+
 /// Saves a fitted model with its class names and preprocessing (one JSON
 /// file: {"format": "anchord-action-model", "version": 1, "kind", "classes",
-/// "preprocessing", "model"}). Loading gives identical predictions.
+/// "preprocessing", "model"}, and "participants" when there are any; a file
+/// without them loads with none). Loading gives identical predictions.
 Status SaveModel(const ActionModel& model, const std::vector<std::string>& classes, const Preprocessing& preprocessing,
-                 const std::filesystem::path& path);
+                 const std::filesystem::path& path, const Participants& participants = {});
 
 struct LoadedModel {
   std::unique_ptr<ActionModel> model;
   std::vector<std::string> classes;
   Preprocessing preprocessing;
+  Participants participants;  // empty when the training episodes named no categories
 };
 /// NotFound for a missing file, DataLoss for a malformed one or a wrong
 /// format or version (the message names what is wrong).

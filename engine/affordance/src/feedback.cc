@@ -190,6 +190,7 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
   std::erase_if(known_, gone);
   std::erase_if(decided_, gone);
   std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first); });
+  std::erase_if(asked_, [&](const auto& kv) { return gone(kv.first); });
 
   // 2-4. The live pairs whose action is announced.
   std::vector<FeedbackDecision> out;
@@ -270,16 +271,22 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
         }
         continue;
       }
-      // No fragment: the classifier's second opinion, if commonsense prefers it.
-      if (!knowledge_.affords) continue;
-      decided_.insert(x->anchor_id);
+      // No fragment: the classifier's second opinion, if commonsense or
+      // experience prefers it; asked once per category the anchor has (a
+      // bottle read as a bottle at first and as a spoon later is asked again).
+      if (!knowledge_.affords && model_->participants.empty()) continue;
+      if (const auto asked = asked_.find(x->anchor_id); asked != asked_.end() && asked->second == x->category) continue;
+      asked_[x->anchor_id] = x->category;
       const double own = Affords(x->category, action, y->category);
       if (own >= kAffordsAt) continue;
       std::optional<std::pair<double, std::string>> better;
       // The alternative must also be closer kin to the partner than the
-      // current category: a misread action alone relabels nothing.
+      // current category (commonsense's relatedness, or having acted with
+      // it in training): a misread action alone relabels nothing.
       const auto related = [&](const std::string& c) {
-        return knowledge_.related && c != y->category ? knowledge_.related(c, y->category) : 0.0;
+        if (c == y->category) return 0.0;
+        const double common = knowledge_.related ? knowledge_.related(c, y->category) : 0.0;
+        return std::max(common, Experience(c, y->category));
       };
       const double own_related = related(x->category);
       for (const auto& [category, share] : x->category_distribution) {
@@ -289,6 +296,7 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
           better = std::pair{a, category};
       }
       if (!better) continue;
+      decided_.insert(x->anchor_id);
       FeedbackDecision d;
       d.kind = FeedbackDecision::Kind::kRelabel;
       d.anchor = x->anchor_id;

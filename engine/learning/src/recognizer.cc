@@ -121,12 +121,7 @@ void ActionRecognizer::Sample(Pair& pair, const Vec6& raw) {
     case Signals::kPosVel: x << pos.transpose(), vel.transpose(); break;
     case Signals::kPosVelAcc: x << pos.transpose(), vel.transpose(), acc.transpose(); break;
   }
-  Eigen::VectorXf probabilities = model_->model->Step(*pair.state, Normalise(x, p).row(0).transpose());
-  // What the pair's categories did in training weighs the motion's reading.
-  const auto ta = tracks_.find(pair.out.a), tb = tracks_.find(pair.out.b);
-  if (ta != tracks_.end() && tb != tracks_.end())
-    probabilities = WithExperience(model_->participants, model_->classes, ta->second.category, tb->second.category,
-                                   probabilities);
+  const Eigen::VectorXf probabilities = model_->model->Step(*pair.state, Normalise(x, p).row(0).transpose());
   PairRecognition& out = pair.out;
   out.current = probabilities;
   if (out.samples == 0) out.mean = Eigen::VectorXf::Zero(probabilities.size());

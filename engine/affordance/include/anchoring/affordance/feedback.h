@@ -154,6 +154,7 @@ class AnchorFeedback {
   std::set<AnchorId> decided_;  // anchors already merged or relabelled (or judged)
   std::map<AnchorId, Fragment> fragments_;
   std::map<AnchorId, double> last_tried_;  // seconds: when a fragment's merge was last weighed
+  std::map<AnchorId, std::string> asked_;  // the category each anchor's second opinion was last asked for
   std::map<std::pair<std::string, std::string>, double> affords_cache_, related_cache_;
 };
 

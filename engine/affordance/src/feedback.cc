@@ -1,6 +1,7 @@
 #include "anchoring/affordance/feedback.h"
 
 #include <algorithm>
+#include <tuple>
 
 #include "anchoring/core/status.h"
 
@@ -30,6 +31,25 @@ void Append(Trajectory& out, const anchors::Anchor& a,
       if (!out.empty() && out.back().first >= t) continue;
       out.emplace_back(t, to_table(Vec(s)));
     }
+}
+
+// Appends N's positions to L's, with the gap between them (the object
+// hidden, L lost, N not yet acquired) filled by linear interpolation at 10 Hz:
+// the recogniser ends a pair whose anchor has been gone for 2 s, and the
+// joined candidate is one trajectory.
+void Bridge(Trajectory& joined, const anchors::Anchor& n,
+            const std::function<Eigen::Vector3f(const Eigen::Vector3f&)>& to_table) {
+  constexpr double kStep_s = 0.1;
+  Trajectory rest;
+  Append(rest, n, to_table);
+  if (!joined.empty() && !rest.empty()) {
+    const auto [t0, p0] = joined.back();
+    const auto [t1, p1] = rest.front();
+    for (double t = t0 + kStep_s; t < t1 - 0.5 * kStep_s; t += kStep_s)
+      joined.emplace_back(t, p0 + static_cast<float>((t - t0) / (t1 - t0)) * (p1 - p0));
+  }
+  for (const auto& sample : rest)
+    if (joined.empty() || sample.first > joined.back().first) joined.push_back(sample);
 }
 
 const anchors::Anchor* Find(const anchors::AnchorSet& set, const std::string& id) { return set.Find(AnchorId(id)); }
@@ -189,7 +209,7 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
   auto gone = [&](const AnchorId& id) { return anchors.Find(id) == nullptr; };
   std::erase_if(known_, gone);
   std::erase_if(decided_, gone);
-  std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first); });
+  std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first.first) || gone(kv.first.second); });
   std::erase_if(asked_, [&](const auto& kv) { return gone(kv.first); });
 
   // 2-4. The live pairs whose action is announced.
@@ -206,10 +226,10 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
       const anchors::Anchor* y = Find(anchors, y_id);
       if (!x || !y || decided_.count(x->anchor_id) || ignored(x->category)) continue;
       if (const auto f = fragments_.find(x->anchor_id); f != fragments_.end()) {
-        if (const auto tried = last_tried_.find(x->anchor_id);
-            tried != last_tried_.end() && now - tried->second < kRetryEvery_s)
+        const auto attempt = std::make_pair(x->anchor_id, y->anchor_id);
+        if (const auto tried = last_tried_.find(attempt); tried != last_tried_.end() && now - tried->second < kRetryEvery_s)
           continue;
-        last_tried_[x->anchor_id] = now;
+        last_tried_[attempt] = now;
         const auto [alone, alone_label] = BestReading(p.mean, {x->category}, y->category);
         Trajectory partner;
         Append(partner, *y, to_table);
@@ -227,20 +247,37 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
                                           share->second >= options_.min_alternative);
           // Overruling needs experience: N's category never did the action
           // with P's in training, L's did act with P's, and the joined
-          // trajectory reads as such an action.
+          // trajectory reads as such an action (below). N and P of one
+          // category are more likely one object anchored twice than a pair
+          // acting together: no grounds to overrule.
           const bool action_overrules =
+              x->category != y->category &&
               learning::TookPartWith(model_->participants, action, x->category, y->category) < kAffordsAt &&
               Experience(l->category, y->category) >= kAffordsAt;
           if (!classifier_allows && !action_overrules) continue;
+          // The joined trajectory, classified as the recogniser would have
+          // had the track not broken.
           Trajectory joined;
           Append(joined, *l, to_table);
-          Append(joined, *x, to_table);
+          Bridge(joined, *x, to_table);
           const std::optional<learning::PairRecognition> r = ClassifyPair(joined, l->category, partner, y->category);
           if (!r) continue;
-          const auto [merged, merged_label] =
-              BestReading(r->mean, classifier_allows ? std::vector<std::string>{l->category, x->category}
-                                                     : std::vector<std::string>{l->category},
-                          y->category);
+          double merged = 0;
+          int merged_label = -1;
+          if (classifier_allows) {
+            std::tie(merged, merged_label) = BestReading(r->mean, {l->category, x->category}, y->category);
+          } else {
+            // Overruling the classifier: the joined reading, weighed by
+            // experience of L's and P's categories (Bayes), must name an
+            // action that they did together (checked below), with at least
+            // min_action_probability.
+            const Eigen::VectorXf posterior =
+                learning::WithExperience(model_->participants, model_->classes, l->category, y->category, r->mean);
+            Eigen::Index k = 0;
+            if (posterior.maxCoeff(&k) < options_.min_action_probability) continue;
+            merged_label = static_cast<int>(k);
+            merged = r->mean[k] + Knowledge(l->category, model_->classes[static_cast<std::size_t>(k)], y->category);
+          }
           const double score = merged + options_.merge_prior;
           if (score < alone || (best && score <= best->score)) continue;
           const std::string& merged_action = model_->classes[static_cast<std::size_t>(merged_label)];

@@ -53,10 +53,14 @@ void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, Ancho
     }
     for (const auto& [category, p] : seen)
       if (!anchor.category_distribution.count(category)) anchor.category_distribution[category] = p / n;
-    const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
-                                       [](const auto& a, const auto& b) { return a.second < b.second; });
-    anchor.category = best->first;
-    anchor.confidence = best->second;
+    if (anchor.category_decided) {
+      anchor.confidence = anchor.category_distribution[anchor.category];
+    } else {
+      const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
+                                         [](const auto& a, const auto& b) { return a.second < b.second; });
+      anchor.category = best->first;
+      anchor.confidence = best->second;
+    }
   }
   auto append = [&](const std::string& name, std::vector<float> values) {
     std::deque<Sample>& series = anchor.volatile_attributes[name];
@@ -227,7 +231,7 @@ Anchor WithoutSeries(const Anchor& a) {
 }  // namespace
 
 Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId& into_id, Time stamp,
-                                    std::map<std::string, std::string> details) {
+                                    std::map<std::string, std::string> details, const std::string& category) {
   if (fragment_id == into_id)
     return InvalidArgumentError("cannot merge anchor " + fragment_id.value() + " into itself").WithDetail("field", "into");
   auto find = [&](const AnchorId& id) {
@@ -255,8 +259,12 @@ Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId&
     for (const auto& [c, p] : frag.category_distribution) merged[c] += p * n_frag;
     for (auto& [c, p] : merged) p /= n_into + n_frag;
     into.category_distribution = std::move(merged);
-    SetCategoryFromDistribution(into);
+    if (into.category_decided)
+      into.confidence = into.category_distribution[into.category];
+    else
+      SetCategoryFromDistribution(into);
   }
+  if (!category.empty() && into.category == category) into.category_decided = true;
   into.category_observations += frag.category_observations;
   into.observations += frag.observations;
   into.confirmed = into.confirmed || frag.confirmed || frag.last_seen - into.created >= options_.confirm_after;
@@ -299,6 +307,7 @@ Result<AnchorDelta> Anchorer::Relabel(const AnchorId& id, const std::string& cat
   a.category_distribution[category] = std::min(1.0, top + kRelabelMargin);
   a.category = category;
   a.confidence = a.category_distribution[category];
+  a.category_decided = true;
   AnchorDelta delta;
   delta.stamp = stamp;
   delta.events.push_back({EventKind::kRelabel, a.anchor_id, stamp, std::move(details), false});

@@ -36,6 +36,19 @@ void PartSizes(std::size_t n, double train, double validation, std::size_t& n_tr
   n_train = std::min(n - n_val - 1, static_cast<std::size_t>(std::lround(train * n)));
 }
 
+// The episode from `share` of its duration on (at least its last 2 samples).
+Trajectory LateStart(const Trajectory& tr, double share) {
+  if (tr.t.size() < 3) return tr;
+  const double from = tr.t.front() + share * (tr.t.back() - tr.t.front());
+  std::size_t first = 0;
+  while (first + 2 < tr.t.size() && tr.t[first] < from) ++first;
+  Trajectory out;
+  out.t.assign(tr.t.begin() + static_cast<std::ptrdiff_t>(first), tr.t.end());
+  out.a.assign(tr.a.begin() + static_cast<std::ptrdiff_t>(first), tr.a.end());
+  out.b.assign(tr.b.begin() + static_cast<std::ptrdiff_t>(first), tr.b.end());
+  return out;
+}
+
 }  // namespace
 
 Result<PreparedData> Prepare(const std::vector<LabelledTrajectory>& episodes, const ProtocolOptions& o) {
@@ -61,11 +74,14 @@ Result<PreparedData> Prepare(const std::vector<LabelledTrajectory>& episodes, co
   std::vector<int> part(items);  // 0 train, 1 validation, 2 test
   for (std::size_t i = 0; i < items; ++i) part[order[i]] = i < n_train ? 0 : i < n_train + n_val ? 1 : 2;
 
+  for (double share : o.late_starts)
+    if (!(share > 0 && share < 1)) return InvalidArgumentError("protocol: a late start must be in (0, 1)");
   struct Item {
     std::size_t episode;
     int rotation;
     bool swapped;
     int part;
+    double late = 0;  // the share of the episode cut from its start
   };
   std::vector<Item> chosen;
   for (std::size_t e = 0; e < episodes.size(); ++e) {
@@ -74,6 +90,11 @@ Result<PreparedData> Prepare(const std::vector<LabelledTrajectory>& episodes, co
       const int p = o.split == Split::kRandom ? part[e * o.rotations + r] : part[g];
       chosen.push_back({e, r, false, p});
       if (p == 0 && o.swap_anchors) chosen.push_back({e, r, true, p});
+      if (p != 0) continue;
+      for (double late : o.late_starts) {
+        chosen.push_back({e, r, false, p, late});
+        if (o.swap_anchors) chosen.push_back({e, r, true, p, late});
+      }
     }
   }
   PreparedData out;
@@ -83,7 +104,9 @@ Result<PreparedData> Prepare(const std::vector<LabelledTrajectory>& episodes, co
   for (std::size_t i = 0; i < chosen.size(); ++i) {
     const Item& it = chosen[i];
     const double yaw = 2 * kPi * it.rotation / o.rotations;
-    Result<Eigen::MatrixXf> x = Features(episodes[it.episode].trajectory, out.preprocessing, yaw, it.swapped);
+    Result<Eigen::MatrixXf> x = Features(it.late > 0 ? LateStart(episodes[it.episode].trajectory, it.late)
+                                                     : episodes[it.episode].trajectory,
+                                         out.preprocessing, yaw, it.swapped);
     if (!x.ok())
       return InvalidArgumentError("protocol: episode '" + episodes[it.episode].group + "': " + x.status().message());
     raw[i] = std::move(x).value();

@@ -29,7 +29,7 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
                   static_cast<unsigned long long>(seed), kept ? "kept" : "left out", elapsed());
     say(line);
   };
-  say("action model: building the data set from the simulated kitchen (about 4 min at first start)");
+  say("action model: building the data set from the simulated kitchen (about 12 min at first start)");
   ANCHORING_ASSIGN_OR_RETURN(std::vector<ActionEpisode> episodes, BuildActionDataset(dataset));
   std::filesystem::path data_path = path;
   data_path.replace_extension(".dataset.json");
@@ -43,6 +43,7 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
   TrainRequest request;
   request.kind = options.kind;
   request.signals = options.signals;
+  request.late_starts = options.late_starts;
   say("action model: fitting " + options.kind + " on " + std::to_string(episodes.size()) + " episodes");
   ANCHORING_ASSIGN_OR_RETURN(FittedActionModel fitted, FitActionModel(data, request, {}, dataset.stop));
   ANCHORING_RETURN_IF_ERROR(learning::SaveModel(*fitted.model->model, fitted.model->classes,

@@ -1,6 +1,7 @@
 // Applies AnchorFeedback's decisions (affordance/feedback.h) to the Anchorer:
 // a merge, then a relabel when the survivor's category is not the chosen
-// one; a relabel. Shared by the Engine and the anchoring evaluation, so that
+// one (either way the category is then decided: Anchor::category_decided); a
+// relabel. Shared by the Engine and the anchoring evaluation, so that
 // both repair anchors in one way. Returns the deltas, in order (their merge
 // and relabel events go to the history); a decision that the Anchorer
 // refuses (the anchors changed since) is skipped and logged.
@@ -27,7 +28,7 @@ inline std::vector<anchors::AnchorDelta> ApplyFeedback(anchors::Anchorer& anchor
         {"action", d.action}, {"partner", d.partner}, {"score", score}};
     AnchorId relabel = d.anchor;
     if (d.kind == affordance::FeedbackDecision::Kind::kMerge) {
-      Result<anchors::AnchorDelta> merged = anchorer.Merge(d.anchor, d.into, stamp, details);
+      Result<anchors::AnchorDelta> merged = anchorer.Merge(d.anchor, d.into, stamp, details, d.category);
       if (!merged.ok()) {
         LOG_WARNING << "feedback: merge of " << d.anchor << " into " << d.into << " refused: " << merged.status();
         continue;

@@ -17,6 +17,7 @@ Result<FittedActionModel> FitActionModel(const TrainingData& data, const TrainRe
   learning::ProtocolOptions protocol;
   protocol.signals = request.signals;
   protocol.split = learning::Split::kRandom;
+  protocol.late_starts = request.late_starts;
   ANCHORING_ASSIGN_OR_RETURN(learning::PreparedData prepared, learning::Prepare(data.episodes, protocol));
   ANCHORING_ASSIGN_OR_RETURN(std::unique_ptr<learning::ActionModel> model, learning::MakeModel(request.kind));
   learning::FitOptions fit;

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -103,6 +104,9 @@ po::options_description TrainFlags() {
       ("components", po::value<int>()->default_value(0), "hmm: GMM components (0: chosen on validation from 10-200)")
       ("hidden", po::value<int>()->default_value(0), "crbm, lstm: hidden units (0: the default, 500 and 50)")
       ("order", po::value<int>()->default_value(0), "crbm: past samples (0: the default, 10)")
+      ("late-starts", po::value<std::string>()->default_value(""),
+       "training copies also cut to start this share of the way into their episode, comma-separated (the built-in "
+       "model's: 0.25,0.5)")
       ("out", po::value<std::string>(), "the model file to write")
       ("json", "print the scores as one JSON object");
   return d;
@@ -161,6 +165,16 @@ int RunTrain(const po::variables_map& vm) {
   Result<learning::ProtocolOptions> protocol =
       ParseProtocol(vm["signals"].as<std::string>(), vm["split"].as<std::string>(), vm["seed"].as<std::string>());
   if (!protocol.ok()) return UsageError("train", protocol.status().message());
+  {
+    std::stringstream list(vm["late-starts"].as<std::string>());
+    for (std::string item; std::getline(list, item, ',');) {
+      char* end = nullptr;
+      const double share = std::strtod(item.c_str(), &end);
+      if (item.empty() || end != item.c_str() + item.size() || !(share > 0 && share < 1))
+        return UsageError("train", "--late-starts: '" + item + "' is not a share in (0, 1)");
+      protocol->late_starts.push_back(share);
+    }
+  }
   const int max_epochs = vm["max-epochs"].as<int>();
   if (max_epochs < 0 || max_epochs > 100000) return UsageError("train", "--max-epochs must be in [0, 100000]");
   const std::string kind = vm["model"].as<std::string>();

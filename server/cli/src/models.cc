@@ -1,6 +1,6 @@
 // anchord models [--data-dir DIR]: makes sure the built-in models are in
 // DIR/models, training what is missing on the simulated kitchen: the
-// classifier (about 20 s) and the action model (about 4 min), as serve would
+// classifier (about 20 s) and the action model (about 15 min), as serve would
 // at its first start. ./deploy/demo runs it before the daemon, so that the
 // demo recognises actions from its first minute.
 #include <iostream>

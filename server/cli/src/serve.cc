@@ -184,7 +184,7 @@ po::options_description ServeFlags() {
       ("no-tracking", "percepts are the segmented clusters only, without particle filters")
       ("actions", po::value<std::string>()->default_value("builtin"),
        "online action recognition: builtin (an LSTM trained on the simulated kitchen, in the background at first "
-       "start, about 4 min, cached in DATA_DIR/models), none, or a model file from anchord train")
+       "start, about 15 min, cached in DATA_DIR/models), none, or a model file from anchord train")
       ("conceptnet-url", po::value<std::string>()->default_value(affordance::kConceptNetPublicApi),
        "the ConceptNet 5 web API asked for affordances, queries and relatedness when the cache (in --db) has no "
        "fresh answer; answers come from upstream, the cache or the offline base (X-Anchord-Source says which)")

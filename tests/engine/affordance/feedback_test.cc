@@ -256,5 +256,68 @@ TEST(FeedbackTest, TheRecognisedActionOverrulesAConfidentMisreading) {
   EXPECT_TRUE(inexperienced.Update(set, {stir}, TimeFromSeconds(6), Identity).empty());
 }
 
+std::shared_ptr<const learning::LoadedModel> Experienced() {
+  auto experienced = std::make_shared<learning::LoadedModel>();
+  const auto m = Model();
+  experienced->model = std::make_unique<CountingModel>();
+  experienced->classes = m->classes;
+  experienced->preprocessing = m->preprocessing;
+  experienced->participants = {{"stir", {{{"soup_bowl", "wooden_spoon"}, 1.0}}}, {"put", {{{"cup", "plate"}, 1.0}}}};
+  return experienced;
+}
+
+// A second soup bowl that appears where the spoon vanished, beside the
+// first: two anchors of one category are more likely one bowl anchored
+// twice than a pair acting together, and experience of spoons stirring
+// bowls does not make it the spoon.
+TEST(FeedbackTest, ExperienceDoesNotOverruleForTwoAnchorsOfOneCategory) {
+  anchors::Anchor bowl = Moving("soup-bowl-2", "soup_bowl", 4.5, 6);
+  bowl.category_distribution = {{"soup_bowl", 0.95}};
+  const anchors::AnchorSet set =
+      Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), bowl, Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  learning::PairRecognition pair = FragmentPair();
+  pair.a = "soup-bowl-2";
+  pair.mean = Eigen::Vector2f(0.8f, 0.2f);
+  AnchorFeedback feedback(Experienced(), CommonSense{});
+  EXPECT_TRUE(feedback.Update(set, {pair}, TimeFromSeconds(6), Identity).empty());
+}
+
+// The fragment is weighed with each partner: a pair with a cup that gives no
+// grounds (first in the list) does not hold back the pair with the bowl.
+TEST(FeedbackTest, AFragmentIsWeighedWithEachPartner) {
+  anchors::Anchor sure = Nematode(4.5, 6);
+  sure.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
+  const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), sure,
+                                      Still("cup-1", "cup", 0, 6), Still("soup-bowl-1", "soup_bowl", 0, 6)});
+  learning::PairRecognition with_cup = FragmentPair();
+  with_cup.b = "cup-1";
+  with_cup.mean = Eigen::Vector2f(0.8f, 0.2f);
+  learning::PairRecognition with_bowl = with_cup;
+  with_bowl.b = "soup-bowl-1";
+  AnchorFeedback feedback(Experienced(), CommonSense{});
+  const std::vector<FeedbackDecision> d = feedback.Update(set, {with_cup, with_bowl}, TimeFromSeconds(6), Identity);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].into.value(), "wooden-spoon-1");
+  EXPECT_EQ(d[0].partner, "soup-bowl-1");
+}
+
+// The spoon hidden for 2.5 s before the nematode appears: longer than the
+// recogniser waits before it ends a pair whose anchor is gone, so the joined
+// trajectory bridges the gap, and reads as one trajectory, as it does when
+// the gap is short (the counting model's stirring grows with every sample).
+TEST(FeedbackTest, TheJoinedTrajectoryBridgesTheGap) {
+  auto decide = [](double lost_at) {
+    AnchorFeedback feedback(Model(), Knowledge());
+    const anchors::AnchorSet set = Set({Moving("wooden-spoon-1", "wooden_spoon", 0, lost_at), Nematode(4.5, 6),
+                                        Still("soup-bowl-1", "soup_bowl", 0, 6)});
+    return feedback.Update(set, {FragmentPair()}, TimeFromSeconds(6), Identity);
+  };
+  const std::vector<FeedbackDecision> short_gap = decide(4.0), long_gap = decide(2.0);
+  ASSERT_EQ(short_gap.size(), 1u);
+  ASSERT_EQ(long_gap.size(), 1u);
+  EXPECT_EQ(long_gap[0].into.value(), "wooden-spoon-1");
+  EXPECT_NEAR(long_gap[0].score, short_gap[0].score, 0.1);
+}
+
 }  // namespace
 }  // namespace anchoring::affordance

@@ -266,24 +266,56 @@ TEST(AnchorerFeedbackTest, MergeRefusesTwoObjectsSeenAtOnceAndUnknownAnchors) {
   EXPECT_NE(anchorer.snapshot()->Find(AnchorId("plate-1")), nullptr);  // nothing lost
 }
 
-TEST(AnchorerFeedbackTest, RelabelSticksUntilTheEvidenceOverturnsIt) {
+// A relabel is feedback's decision (paper §4.4): the classifier goes on
+// reading the object as it read the percepts that feedback overruled, and
+// must not undo the decision a few frames later. Its evidence still
+// accumulates; another relabel changes the category.
+TEST(AnchorerFeedbackTest, RelabelHoldsAgainstLaterPercepts) {
   Anchorer anchorer(AnchorerOptions{});
   Percept p = MakePercept("", 0, kMugAt, 1);
   p.categories = {{"fork", 0.5}, {"wooden_spoon", 0.4}};
   anchorer.Update(At(0, {p}));
+  EXPECT_FALSE(anchorer.snapshot()->Find(AnchorId("fork-1"))->category_decided);
   const Result<AnchorDelta> relabelled = anchorer.Relabel(AnchorId("fork-1"), "wooden_spoon", TimeFromSeconds(1000.1));
   ASSERT_TRUE(relabelled.ok()) << relabelled.status();
   ASSERT_EQ(Kinds(*relabelled), std::vector<std::string>{"relabel:fork-1"});
   EXPECT_EQ(relabelled->events[0].details.at("from"), "fork");
   EXPECT_EQ(relabelled->events[0].details.at("to"), "wooden_spoon");
   EXPECT_EQ(anchorer.snapshot()->Find(AnchorId("fork-1"))->category, "wooden_spoon");
-  // One more percept of the same opinion keeps the relabel (0.6 + 0.4 against 0.5 + 0.5).
-  anchorer.Update(At(0.1, {p}));
-  EXPECT_EQ(anchorer.snapshot()->Find(AnchorId("fork-1"))->category, "wooden_spoon");
+  // Twenty more percepts read as a fork: the category holds, the evidence moves.
+  Percept fork = MakePercept("fork", 0.9f, kMugAt, 1);
+  for (int i = 1; i <= 20; ++i) anchorer.Update(At(0.1 * i, {fork}));
+  const Anchor* a = anchorer.snapshot()->Find(AnchorId("fork-1"));
+  EXPECT_EQ(a->category, "wooden_spoon");
+  EXPECT_TRUE(a->category_decided);
+  EXPECT_GT(a->category_distribution.at("fork"), a->category_distribution.at("wooden_spoon"));
+  EXPECT_DOUBLE_EQ(a->confidence, a->category_distribution.at("wooden_spoon"));
   EXPECT_EQ(anchorer.Relabel(AnchorId("fork-1"), "wooden_spoon", TimeFromSeconds(1000.2)).status().code(),
             StatusCode::kInvalidArgument);
   EXPECT_EQ(anchorer.Relabel(AnchorId("fork-1"), "", TimeFromSeconds(1000.2)).status().code(),
             StatusCode::kInvalidArgument);
+  ASSERT_TRUE(anchorer.Relabel(AnchorId("fork-1"), "fork", TimeFromSeconds(1000.3)).ok());
+  EXPECT_EQ(anchorer.snapshot()->Find(AnchorId("fork-1"))->category, "fork");
+}
+
+// A merge that feedback chose the category for decides it, when the merged
+// evidence already names it; without one, the evidence decides as before.
+TEST(AnchorerFeedbackTest, MergeWithTheChosenCategoryDecidesIt) {
+  for (const std::string& chosen : {std::string("cheese"), std::string()}) {
+    Anchorer anchorer(AnchorerOptions{});
+    for (int i = 0; i < 10; ++i) anchorer.Update(At(0.1 * i, {MakePercept("cheese", 0.9f, kMugAt, 1)}));
+    const Eigen::Vector3f moved = kMugAt + Eigen::Vector3f(0.2f, 0, 0);
+    for (int i = 0; i < 5; ++i) anchorer.Update(At(1.5 + 0.1 * i, {MakePercept("wooden_spoon", 0.9f, moved, 2)}));
+    const Result<AnchorDelta> merged =
+        anchorer.Merge(AnchorId("wooden-spoon-1"), AnchorId("cheese-1"), TimeFromSeconds(1002), {}, chosen);
+    ASSERT_TRUE(merged.ok()) << merged.status();
+    // The fragment's tracker goes on reading wooden spoon.
+    for (int i = 0; i < 20; ++i) anchorer.Update(At(2.1 + 0.1 * i, {MakePercept("wooden_spoon", 0.9f, moved, 2)}));
+    const Anchor* cheese = anchorer.snapshot()->Find(AnchorId("cheese-1"));
+    ASSERT_NE(cheese, nullptr);
+    EXPECT_EQ(cheese->category_decided, !chosen.empty()) << chosen;
+    EXPECT_EQ(cheese->category, chosen.empty() ? "wooden_spoon" : "cheese") << chosen;
+  }
 }
 
 }  // namespace anchoring::anchors

@@ -99,7 +99,7 @@ TEST(PreprocessTest, NormalisationUsesTheTrainingRowsOnly) {
 
 std::vector<LabelledTrajectory> Episodes(int n) {
   std::vector<LabelledTrajectory> out;
-  for (int i = 0; i < n; ++i) out.push_back({Line(), i % 5, "episode-" + std::to_string(i)});
+  for (int i = 0; i < n; ++i) out.push_back({Line(), i % 5, "episode-" + std::to_string(i), {}});
   return out;
 }
 
@@ -140,6 +140,25 @@ TEST(ProtocolTest, BySceneSplitKeepsEveryRotationOfAnEpisodeInOnePart) {
     EXPECT_EQ(n, 36);
     EXPECT_EQ(train.count(tag), 0u) << "an episode in both training and test";
   }
+}
+
+// Late starts add training copies cut to begin part of the way in (pairs
+// that start mid-action online); validation and test keep whole episodes.
+TEST(ProtocolTest, LateStartsAddShorterTrainingCopiesOnly) {
+  ProtocolOptions o;
+  o.late_starts = {0.25, 0.5};
+  Result<PreparedData> d = Prepare(Episodes(32), o);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->validation.size(), 115u);
+  EXPECT_EQ(d->test.size(), 1152u - 922u - 115u);
+  EXPECT_EQ(d->train.size(), 3u * 2u * 922u);  // whole, from 25% and from 50%; each swapped too
+  // 2 s at 10 Hz: 21 rows whole, 16 from 25% (0.5 s later), 11 from 50%.
+  std::map<long, int> rows;
+  for (const Sequence& s : d->train) ++rows[s.x.rows()];
+  EXPECT_EQ(rows, (std::map<long, int>{{11, 2 * 922}, {16, 2 * 922}, {21, 2 * 922}}));
+  for (const Sequence& s : d->test) EXPECT_EQ(s.x.rows(), 21);
+  o.late_starts = {1.0};
+  EXPECT_EQ(Prepare(Episodes(32), o).status().message(), "protocol: a late start must be in (0, 1)");
 }
 
 TEST(ProtocolTest, TooFewEpisodesIsAnError) {

@@ -4,17 +4,31 @@
 // into an old anchor and a new one (the paper's "wooden spoon" whose track
 // is lost and a "nematode" acquired in its place, Figures 10B, 11).
 //
+// Two kinds of knowledge: commonsense (ConceptNet: does category c afford
+// action k, how related are two categories) and experience (the action
+// model's training episodes: the share of k's episodes done by two
+// categories together, learning::Participants). affords(c, k, partner) below
+// is the larger of the two.
+//
 // Per frame, AnchorFeedback::Update:
 //  1. Fragment candidates. When a new anchor N appears, each older anchor L
 //     that vanished shortly before (L last seen between min_gap_s and
 //     max_gap_s before N's first sighting) near where N appears (within
 //     reach_m of L's last position) may be the same object: the candidate
-//     "L + N", whose trajectory is L's followed by N's. A candidate is
-//     dropped when L is seen again after N appeared (two objects), or when
-//     N is older than candidate_window_s. And the classifier must not rule
-//     out that N is L: N has L's category, or L's category has at least
-//     min_alternative of N's category distribution (the towel that hides a
-//     spoon, taken for a cutting board, is no candidate for the spoon).
+//     "L + N", whose trajectory is L's followed by N's, the gap between them
+//     filled by linear interpolation (the object was hidden, not gone). A
+//     candidate is dropped when L is seen again after N appeared (two
+//     objects), or when N is older than candidate_window_s. The classifier
+//     must not rule out that N is L: N has L's category, or L's category has
+//     at least min_alternative of N's category distribution (the towel that
+//     hides a spoon, taken for a cutting board, is no candidate for the
+//     spoon). Or the action overrules the classifier (the paper's nematode):
+//     N's category never did the announced action with P's, L's did act
+//     with P's, N's and P's categories differ (two anchors of one category
+//     are more likely one object anchored twice), and the joined reading,
+//     weighed by the experience of L's and P's categories (Bayes), names an
+//     action they did together with at least min_action_probability; the
+//     survivor then carries L's category.
 //  2. Candidates from pairs. For each live recognised pair (N, P) whose
 //     action A is announced with mean probability >= min_action_probability,
 //     and each fragment candidate L + N of an anchor of the pair, the pair
@@ -22,24 +36,27 @@
 //     online path replayed over the joined trajectory).
 //  3. Scores. A reading of a candidate is, for each action k, its mean
 //     probability of k plus, for the best of the categories it may carry,
-//     affordance_weight x affords(c, k) + relatedness_weight x related(c,
-//     category of P) (ConceptNet, through the functions given: 0 when
-//     unknown; relatedness counts only between different categories); its
-//     score is the best reading. N alone carries N's category; "L + N"
-//     carries L's or N's, whichever ConceptNet favours for its action (L's
-//     on a tie: it saw the object before the break), and gets merge_prior
-//     on top: N appearing where L vanished is itself evidence. Decision:
-//     merge when "L + N" scores at least as much as N alone.
+//     affordance_weight x affords(c, k, P's category) + relatedness_weight x
+//     related(c, category of P) (0 when unknown; relatedness counts only
+//     between different categories); its score is the best reading. N alone
+//     carries N's category; "L + N" carries L's or N's, whichever the
+//     knowledge favours for its action (L's on a tie: it saw the object
+//     before the break), and gets merge_prior on top: N appearing where L
+//     vanished is itself evidence. Decision: merge when "L + N" scores at
+//     least as much as N alone.
 //  4. Relabel. After a merge, if the survivor's category is not the chosen
-//     one, relabel it. Without a fragment, an anchor of a recognised pair
-//     whose category does not afford A (score < 0.5) is relabelled to the
-//     category of its own distribution (probability >= min_alternative) that
-//     affords A best, when that one does (>= 0.5) and is more related to
-//     P's category than the current one: the classifier's second opinion,
-//     confirmed by commonsense on both counts.
-// A fragment is weighed at most once a second, until it is merged or leaves
-// its window; an anchor is merged or relabelled at most once, and the second
-// opinion is asked once per anchor.
+//     one, relabel it; either way the category is then decided
+//     (Anchor::category_decided: later percepts do not overturn it). Without
+//     a fragment, an anchor of a recognised pair whose category does not
+//     afford A (score < 0.5) is relabelled to the category of its own
+//     distribution (probability >= min_alternative) that affords A best,
+//     when that one does (>= 0.5) and is closer kin to P's category than the
+//     current one (relatedness, or experience of acting with it): the
+//     classifier's second opinion, confirmed by knowledge on both counts.
+// A fragment is weighed with each partner at most once a second, until it is
+// merged or leaves its window; an anchor is merged or relabelled at most
+// once, and the second opinion is asked once per category an anchor has (a
+// bottle read as a bottle at first and as a spoon later is asked again).
 //
 // Inputs:  the anchor set after this frame's anchoring, the recogniser's live
 //          pairs, the frame's time, and a camera-to-table transform (the
@@ -153,7 +170,8 @@ class AnchorFeedback {
   std::set<AnchorId> known_;    // anchors seen by Update
   std::set<AnchorId> decided_;  // anchors already merged or relabelled (or judged)
   std::map<AnchorId, Fragment> fragments_;
-  std::map<AnchorId, double> last_tried_;  // seconds: when a fragment's merge was last weighed
+  // seconds: when a fragment's merge was last weighed, per (fragment, partner)
+  std::map<std::pair<AnchorId, AnchorId>, double> last_tried_;
   std::map<AnchorId, std::string> asked_;  // the category each anchor's second opinion was last asked for
   std::map<std::pair<std::string, std::string>, double> affords_cache_, related_cache_;
 };

@@ -47,6 +47,11 @@ struct Anchor {
   std::map<std::string, double> category_distribution;  // mean probability per category over observations
   std::uint64_t observations = 0; // percepts bound to this anchor (acquire + re-acquire + track)
   std::uint64_t category_observations = 0;  // of those, the ones that carried categories
+  /// Set by Anchorer::Relabel: feedback (a recognised action with
+  /// commonsense or experience, paper §4.4) decided the category, and later
+  /// percepts no longer change it; their running mean still accumulates in
+  /// category_distribution.
+  bool category_decided = false;
   AnchorState state = AnchorState::kActive;
   bool confirmed = false;         // observed for AnchorerOptions::confirm_after
   Time created{};

@@ -96,12 +96,17 @@ class Anchorer {
   /// kInvalidArgument when they are the same anchor or `into`'s last sample
   /// is not older than the fragment's first (two anchors seen at once are
   /// two objects).
+  /// `category`, when given, is the survivor's category as feedback chose
+  /// it: if the merged distribution's top is that category, the category is
+  /// decided (as Relabel decides it); otherwise the caller relabels.
   Result<AnchorDelta> Merge(const AnchorId& fragment, const AnchorId& into, Time stamp,
-                            std::map<std::string, std::string> details = {});
+                            std::map<std::string, std::string> details = {}, const std::string& category = "");
   /// Feedback: the anchor's category is `category` (e.g. the one that affords
   /// the recognised action). Its distribution gives `category` the highest
-  /// mean by kRelabelMargin, so that later percepts must outweigh the
-  /// feedback to overturn it. One relabel event {"from", "to"} plus
+  /// mean by kRelabelMargin, and the category is decided
+  /// (Anchor::category_decided): later percepts, which the classifier reads
+  /// as it read the ones the feedback overruled, no longer change it; only
+  /// another relabel does. One relabel event {"from", "to"} plus
   /// `details`. kNotFound; kInvalidArgument for an empty category or the
   /// category it already has.
   Result<AnchorDelta> Relabel(const AnchorId& id, const std::string& category, Time stamp,

@@ -46,6 +46,13 @@ struct ProtocolOptions {
   int rotations = 36;            // yaw steps of 360 / rotations degrees
   double train_fraction = 0.8, validation_fraction = 0.1;
   bool swap_anchors = true;      // double the training set by swapping the two anchors
+  /// Late starts: each training copy is also added cut to begin this share
+  /// of the way into its episode, for each share listed (e.g. {0.25, 0.5}).
+  /// Online, a pair may start mid-action (an anchor acquired while it moves,
+  /// a track broken and its continuation joined to it), and the positions
+  /// are taken from the pair's first sample: a model that saw only whole
+  /// episodes reads such a start as another action.
+  std::vector<double> late_starts;
 };
 
 struct PreparedData {

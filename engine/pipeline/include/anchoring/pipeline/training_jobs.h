@@ -40,6 +40,7 @@ namespace anchoring::pipeline {
 struct TrainRequest {
   std::string kind = "lstm";                          // lstm, hmm or crbm (learning::MakeModel)
   learning::Signals signals = learning::Signals::kPosVel;
+  std::vector<double> late_starts;  // learning::ProtocolOptions::late_starts
   bool builtin_data = true;  // add the built-in data set (the simulated kitchen) when it is cached
   bool labelled = true;      // add the user's labelled episodes
   bool activate = true;      // recognise with the new model once it is fitted

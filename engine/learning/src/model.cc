@@ -75,15 +75,6 @@ Status SaveModel(const ActionModel& model, const std::vector<std::string>& class
   return OkStatus();
 }
 
-double TookPart(const Participants& participants, const std::string& action, const std::string& category) {
-  const auto it = participants.find(action);
-  if (it == participants.end()) return 0.0;
-  double share = 0.0;  // each episode has one pair: the pairs' shares add up
-  for (const auto& [pair, s] : it->second)
-    if (pair.first == category || pair.second == category) share += s;
-  return std::min(1.0, share);
-}
-
 double TookPartWith(const Participants& participants, const std::string& action, const std::string& a,
                     const std::string& b) {
   const auto it = participants.find(action);

@@ -91,13 +91,18 @@ TEST(ModelFileTest, ParticipantsAreCountedSavedAndLoaded) {
   const Participants participants = CountParticipants(episodes, {"stir", "put"});
   EXPECT_EQ(participants, (Participants{{"stir", {{{"soup_bowl", "wooden_spoon"}, 2.0 / 3}, {{"cup", "soup_bowl"}, 1.0 / 3}}},
                                         {"put", {{{"cup", "plate"}, 1.0}}}}));
-  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "soup_bowl"), 1.0);
-  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "wooden_spoon"), 2.0 / 3);
-  EXPECT_DOUBLE_EQ(TookPart(participants, "stir", "plate"), 0.0);
-  EXPECT_DOUBLE_EQ(TookPart(participants, "slice", "cup"), 0.0);
   EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "wooden_spoon", "soup_bowl"), 2.0 / 3);
   EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "soup_bowl", "wooden_spoon"), 2.0 / 3);
   EXPECT_DOUBLE_EQ(TookPartWith(participants, "stir", "cup", "wooden_spoon"), 0.0);
+  // Bayes with the categories as evidence: cup and plate only ever put, so a
+  // reading of 0.3 put against 0.7 stir turns to put (0.3 x 1.1 against 0.7 x
+  // 0.1); a pair never seen acting leaves the reading as it is.
+  const Eigen::VectorXf reading = Eigen::Vector2f(0.7f, 0.3f);
+  const Eigen::VectorXf weighed = WithExperience(participants, {"stir", "put"}, "plate", "cup", reading);
+  EXPECT_NEAR(weighed[1], 0.33 / (0.33 + 0.07), 1e-5);
+  EXPECT_NEAR(weighed.sum(), 1.0, 1e-5);
+  EXPECT_TRUE(WithExperience(participants, {"stir", "put"}, "knife", "lemon", reading).isApprox(reading));
+  EXPECT_TRUE(WithExperience({}, {"stir", "put"}, "plate", "cup", reading).isApprox(reading));
 
   Result<std::unique_ptr<ActionModel>> model = MakeModel("hmm");
   ASSERT_TRUE(model.ok());

@@ -112,8 +112,6 @@ Result<std::unique_ptr<ActionModel>> MakeModel(const std::string& kind, const Mo
 /// with which partner (affordance/feedback.h).
 using CategoryPair = std::pair<std::string, std::string>;
 using Participants = std::map<std::string, std::map<CategoryPair, double>>;
-/// The share of `action`'s episodes that an object of `category` took part in.
-double TookPart(const Participants& participants, const std::string& action, const std::string& category);
 /// The share of `action`'s episodes whose two objects were of categories a and b.
 double TookPartWith(const Participants& participants, const std::string& action, const std::string& a,
                     const std::string& b);

@@ -1,6 +1,7 @@
 #include "anchoring/affordance/feedback.h"
 
 #include <algorithm>
+#include <tuple>
 
 #include "anchoring/core/status.h"
 
@@ -30,6 +31,25 @@ void Append(Trajectory& out, const anchors::Anchor& a,
       if (!out.empty() && out.back().first >= t) continue;
       out.emplace_back(t, to_table(Vec(s)));
     }
+}
+
+// Appends N's positions to L's, with the gap between them (the object
+// hidden, L lost, N not yet acquired) filled by linear interpolation at 10 Hz:
+// the recogniser ends a pair whose anchor has been gone for 2 s, and the
+// joined candidate is one trajectory.
+void Bridge(Trajectory& joined, const anchors::Anchor& n,
+            const std::function<Eigen::Vector3f(const Eigen::Vector3f&)>& to_table) {
+  constexpr double kStep_s = 0.1;
+  Trajectory rest;
+  Append(rest, n, to_table);
+  if (!joined.empty() && !rest.empty()) {
+    const auto [t0, p0] = joined.back();
+    const auto [t1, p1] = rest.front();
+    for (double t = t0 + kStep_s; t < t1 - 0.5 * kStep_s; t += kStep_s)
+      joined.emplace_back(t, p0 + static_cast<float>((t - t0) / (t1 - t0)) * (p1 - p0));
+  }
+  for (const auto& sample : rest)
+    if (joined.empty() || sample.first > joined.back().first) joined.push_back(sample);
 }
 
 const anchors::Anchor* Find(const anchors::AnchorSet& set, const std::string& id) { return set.Find(AnchorId(id)); }
@@ -73,18 +93,34 @@ AnchorFeedback::AnchorFeedback(std::shared_ptr<const learning::LoadedModel> mode
   ANCHORING_THROW_UNLESS(options_.reach_m > 0, options_.reach_m);
 }
 
+double AnchorFeedback::Affords(const std::string& category, const std::string& action, const std::string& partner) {
+  if (category.empty() || action.empty()) return 0.0;
+  const auto key = std::make_pair(category, action);
+  auto it = affords_cache_.find(key);
+  if (it == affords_cache_.end())
+    it = affords_cache_.emplace(key, knowledge_.affords ? knowledge_.affords(category, action) : 0.0).first;
+  // Experience: the share of the action's training episodes done by this
+  // category with the partner's.
+  return std::max(it->second, learning::TookPartWith(model_->participants, action, category, partner));
+}
+
+double AnchorFeedback::Experience(const std::string& category, const std::string& partner) const {
+  double best = 0.0;
+  for (const std::string& action : model_->classes)
+    best = std::max(best, learning::TookPartWith(model_->participants, action, category, partner));
+  return best;
+}
+
 double AnchorFeedback::Knowledge(const std::string& category, const std::string& action,
                                  const std::string& partner_category) {
-  auto cached = [](auto& cache, const auto& fn, const std::string& x, const std::string& y) {
-    if (!fn || x.empty() || y.empty()) return 0.0;
-    const auto key = std::make_pair(x, y);
-    if (const auto it = cache.find(key); it != cache.end()) return it->second;
-    return cache[key] = fn(x, y);
-  };
   // A pair of two objects of one category is no evidence of their relation.
-  const double related =
-      category == partner_category ? 0.0 : cached(related_cache_, knowledge_.related, category, partner_category);
-  return options_.affordance_weight * cached(affords_cache_, knowledge_.affords, category, action) +
+  double related = 0.0;
+  if (knowledge_.related && !category.empty() && !partner_category.empty() && category != partner_category) {
+    const auto key = std::make_pair(category, partner_category);
+    const auto it = related_cache_.find(key);
+    related = it != related_cache_.end() ? it->second : (related_cache_[key] = knowledge_.related(category, partner_category));
+  }
+  return options_.affordance_weight * Affords(category, action, partner_category) +
          options_.relatedness_weight * related;
 }
 
@@ -173,7 +209,8 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
   auto gone = [&](const AnchorId& id) { return anchors.Find(id) == nullptr; };
   std::erase_if(known_, gone);
   std::erase_if(decided_, gone);
-  std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first); });
+  std::erase_if(last_tried_, [&](const auto& kv) { return gone(kv.first.first) || gone(kv.first.second); });
+  std::erase_if(asked_, [&](const auto& kv) { return gone(kv.first); });
 
   // 2-4. The live pairs whose action is announced.
   std::vector<FeedbackDecision> out;
@@ -189,10 +226,10 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
       const anchors::Anchor* y = Find(anchors, y_id);
       if (!x || !y || decided_.count(x->anchor_id) || ignored(x->category)) continue;
       if (const auto f = fragments_.find(x->anchor_id); f != fragments_.end()) {
-        if (const auto tried = last_tried_.find(x->anchor_id);
-            tried != last_tried_.end() && now - tried->second < kRetryEvery_s)
+        const auto attempt = std::make_pair(x->anchor_id, y->anchor_id);
+        if (const auto tried = last_tried_.find(attempt); tried != last_tried_.end() && now - tried->second < kRetryEvery_s)
           continue;
-        last_tried_[x->anchor_id] = now;
+        last_tried_[attempt] = now;
         const auto [alone, alone_label] = BestReading(p.mean, {x->category}, y->category);
         Trajectory partner;
         Append(partner, *y, to_table);
@@ -201,27 +238,60 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
           const anchors::Anchor* l = anchors.Find(l_id);
           if (!l || l_id == y->anchor_id) continue;
           // The classifier must not rule out that N is L: same category, or
-          // L's category has a share of N's distribution.
+          // L's category has a share of N's distribution. Or the action
+          // overrules it (the paper's nematode): N's category does not afford
+          // the action recognised on N's pair, and L's does.
           const auto share = x->category_distribution.find(l->category);
-          if (l->category != x->category &&
-              (share == x->category_distribution.end() || share->second < options_.min_alternative))
-            continue;
+          const bool classifier_allows = l->category == x->category ||
+                                         (share != x->category_distribution.end() &&
+                                          share->second >= options_.min_alternative);
+          // Overruling needs experience: N's category never did the action
+          // with P's in training, L's did act with P's, and the joined
+          // trajectory reads as such an action (below). N and P of one
+          // category are more likely one object anchored twice than a pair
+          // acting together: no grounds to overrule.
+          const bool action_overrules =
+              x->category != y->category &&
+              learning::TookPartWith(model_->participants, action, x->category, y->category) < kAffordsAt &&
+              Experience(l->category, y->category) >= kAffordsAt;
+          if (!classifier_allows && !action_overrules) continue;
+          // The joined trajectory, classified as the recogniser would have
+          // had the track not broken.
           Trajectory joined;
           Append(joined, *l, to_table);
-          Append(joined, *x, to_table);
+          Bridge(joined, *x, to_table);
           const std::optional<learning::PairRecognition> r = ClassifyPair(joined, l->category, partner, y->category);
           if (!r) continue;
-          const auto [merged, merged_label] = BestReading(r->mean, {l->category, x->category}, y->category);
+          double merged = 0;
+          int merged_label = -1;
+          if (classifier_allows) {
+            std::tie(merged, merged_label) = BestReading(r->mean, {l->category, x->category}, y->category);
+          } else {
+            // Overruling the classifier: the joined reading, weighed by
+            // experience of L's and P's categories (Bayes), must name an
+            // action that they did together (checked below), with at least
+            // min_action_probability.
+            const Eigen::VectorXf posterior =
+                learning::WithExperience(model_->participants, model_->classes, l->category, y->category, r->mean);
+            Eigen::Index k = 0;
+            if (posterior.maxCoeff(&k) < options_.min_action_probability) continue;
+            merged_label = static_cast<int>(k);
+            merged = r->mean[k] + Knowledge(l->category, model_->classes[static_cast<std::size_t>(k)], y->category);
+          }
           const double score = merged + options_.merge_prior;
           if (score < alone || (best && score <= best->score)) continue;
           const std::string& merged_action = model_->classes[static_cast<std::size_t>(merged_label)];
+          if (!classifier_allows &&
+              learning::TookPartWith(model_->participants, merged_action, l->category, y->category) < kAffordsAt)
+            continue;
           FeedbackDecision d;
           d.kind = FeedbackDecision::Kind::kMerge;
           d.anchor = x->anchor_id;
           d.into = l_id;
-          // The category that the action and commonsense favour; L's on a tie.
-          d.category = Knowledge(x->category, merged_action, y->category) >
-                               Knowledge(l->category, merged_action, y->category)
+          // The category that the action and commonsense favour; L's on a
+          // tie, and when the action overruled the classifier.
+          d.category = classifier_allows && Knowledge(x->category, merged_action, y->category) >
+                                                Knowledge(l->category, merged_action, y->category)
                            ? x->category
                            : l->category;
           d.action = merged_action;
@@ -238,25 +308,32 @@ std::vector<FeedbackDecision> AnchorFeedback::Update(
         }
         continue;
       }
-      // No fragment: the classifier's second opinion, if commonsense prefers it.
-      if (!knowledge_.affords) continue;
-      decided_.insert(x->anchor_id);
-      const double own = knowledge_.affords(x->category, action);
+      // No fragment: the classifier's second opinion, if commonsense or
+      // experience prefers it; asked once per category the anchor has (a
+      // bottle read as a bottle at first and as a spoon later is asked again).
+      if (!knowledge_.affords && model_->participants.empty()) continue;
+      if (const auto asked = asked_.find(x->anchor_id); asked != asked_.end() && asked->second == x->category) continue;
+      asked_[x->anchor_id] = x->category;
+      const double own = Affords(x->category, action, y->category);
       if (own >= kAffordsAt) continue;
       std::optional<std::pair<double, std::string>> better;
       // The alternative must also be closer kin to the partner than the
-      // current category: a misread action alone relabels nothing.
+      // current category (commonsense's relatedness, or having acted with
+      // it in training): a misread action alone relabels nothing.
       const auto related = [&](const std::string& c) {
-        return knowledge_.related && c != y->category ? knowledge_.related(c, y->category) : 0.0;
+        if (c == y->category) return 0.0;
+        const double common = knowledge_.related ? knowledge_.related(c, y->category) : 0.0;
+        return std::max(common, Experience(c, y->category));
       };
       const double own_related = related(x->category);
       for (const auto& [category, share] : x->category_distribution) {
         if (category == x->category || share < options_.min_alternative || ignored(category)) continue;
-        const double a = knowledge_.affords(category, action);
+        const double a = Affords(category, action, y->category);
         if (a >= kAffordsAt && related(category) > own_related && (!better || a > better->first))
           better = std::pair{a, category};
       }
       if (!better) continue;
+      decided_.insert(x->anchor_id);
       FeedbackDecision d;
       d.kind = FeedbackDecision::Kind::kRelabel;
       d.anchor = x->anchor_id;

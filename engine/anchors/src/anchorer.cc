@@ -15,6 +15,17 @@ std::string MakeSymbol(const std::string& category, std::uint64_t number) {
   return symbol + "-" + std::to_string(number);
 }
 
+std::string CategoryOfSymbol(const std::string& symbol) {
+  const std::size_t dash = symbol.rfind('-');
+  if (dash == std::string::npos || dash == 0 || dash + 1 == symbol.size() ||
+      !std::all_of(symbol.begin() + static_cast<std::ptrdiff_t>(dash) + 1, symbol.end(),
+                   [](char c) { return c >= '0' && c <= '9'; }))
+    return "";
+  std::string category = symbol.substr(0, dash);
+  std::replace(category.begin(), category.end(), '-', '_');
+  return category;
+}
+
 Anchorer::Anchorer(AnchorerOptions options, std::vector<std::unique_ptr<VolatileAttributeExtractor>> extra)
     : options_(options), extra_attributes_(std::move(extra)), snapshot_(std::make_shared<AnchorSet>()) {
   ANCHORING_THROW_UNLESS(options_.th_obj > 0 && options_.th_obj < 1, options_.th_obj);
@@ -42,10 +53,14 @@ void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, Ancho
     }
     for (const auto& [category, p] : seen)
       if (!anchor.category_distribution.count(category)) anchor.category_distribution[category] = p / n;
-    const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
-                                       [](const auto& a, const auto& b) { return a.second < b.second; });
-    anchor.category = best->first;
-    anchor.confidence = best->second;
+    if (anchor.category_decided) {
+      anchor.confidence = anchor.category_distribution[anchor.category];
+    } else {
+      const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
+                                         [](const auto& a, const auto& b) { return a.second < b.second; });
+      anchor.category = best->first;
+      anchor.confidence = best->second;
+    }
   }
   auto append = [&](const std::string& name, std::vector<float> values) {
     std::deque<Sample>& series = anchor.volatile_attributes[name];
@@ -216,7 +231,7 @@ Anchor WithoutSeries(const Anchor& a) {
 }  // namespace
 
 Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId& into_id, Time stamp,
-                                    std::map<std::string, std::string> details) {
+                                    std::map<std::string, std::string> details, const std::string& category) {
   if (fragment_id == into_id)
     return InvalidArgumentError("cannot merge anchor " + fragment_id.value() + " into itself").WithDetail("field", "into");
   auto find = [&](const AnchorId& id) {
@@ -244,8 +259,12 @@ Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId&
     for (const auto& [c, p] : frag.category_distribution) merged[c] += p * n_frag;
     for (auto& [c, p] : merged) p /= n_into + n_frag;
     into.category_distribution = std::move(merged);
-    SetCategoryFromDistribution(into);
+    if (into.category_decided)
+      into.confidence = into.category_distribution[into.category];
+    else
+      SetCategoryFromDistribution(into);
   }
+  if (!category.empty() && into.category == category) into.category_decided = true;
   into.category_observations += frag.category_observations;
   into.observations += frag.observations;
   into.confirmed = into.confirmed || frag.confirmed || frag.last_seen - into.created >= options_.confirm_after;
@@ -288,6 +307,7 @@ Result<AnchorDelta> Anchorer::Relabel(const AnchorId& id, const std::string& cat
   a.category_distribution[category] = std::min(1.0, top + kRelabelMargin);
   a.category = category;
   a.confidence = a.category_distribution[category];
+  a.category_decided = true;
   AnchorDelta delta;
   delta.stamp = stamp;
   delta.events.push_back({EventKind::kRelabel, a.anchor_id, stamp, std::move(details), false});

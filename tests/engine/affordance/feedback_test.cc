@@ -47,8 +47,10 @@ class CountingModel final : public learning::ActionModel {
   }
 };
 
-std::shared_ptr<const learning::LoadedModel> Model() {
+// `participants`: the experience the model file carries (none by default).
+std::shared_ptr<const learning::LoadedModel> Model(learning::Participants participants = {}) {
   auto m = std::make_shared<learning::LoadedModel>();
+  m->participants = std::move(participants);
   m->model = std::make_unique<CountingModel>();
   m->classes = {"stir", "put"};
   m->preprocessing.signals = learning::Signals::kPosVel;
@@ -56,6 +58,11 @@ std::shared_ptr<const learning::LoadedModel> Model() {
   m->preprocessing.mean = Eigen::VectorXf::Zero(width);
   m->preprocessing.stddev = Eigen::VectorXf::Ones(width);
   return m;
+}
+
+// Spoons stirred soup bowls, cups were put on plates.
+std::shared_ptr<const learning::LoadedModel> Experienced() {
+  return Model({{"stir", {{{"soup_bowl", "wooden_spoon"}, 1.0}}}, {"put", {{{"cup", "plate"}, 1.0}}}});
 }
 
 CommonSense Knowledge() {
@@ -219,14 +226,7 @@ TEST(FeedbackTest, AnAnchorThatDoesNotAffordTheActionTakesItsSecondCategoryThatD
 // trajectory reads as stirring: experience overrules the classifier.
 // Experience alone, without commonsense.
 TEST(FeedbackTest, TheRecognisedActionOverrulesAConfidentMisreading) {
-  auto experienced = std::make_shared<learning::LoadedModel>();
-  {
-    const auto m = Model();
-    experienced->model = std::make_unique<CountingModel>();
-    experienced->classes = m->classes;
-    experienced->preprocessing = m->preprocessing;
-    experienced->participants = {{"stir", {{{"soup_bowl", "wooden_spoon"}, 1.0}}}, {"put", {{{"cup", "plate"}, 1.0}}}};
-  }
+  const auto experienced = Experienced();
   anchors::Anchor sure = Nematode(4.5, 6);
   sure.category_distribution = {{"nematode", 0.9}, {"wooden_spoon", 0.05}};
   const anchors::AnchorSet set =
@@ -254,16 +254,6 @@ TEST(FeedbackTest, TheRecognisedActionOverrulesAConfidentMisreading) {
   // A model without experience (and no commonsense) cannot overrule it.
   AnchorFeedback inexperienced(Model(), CommonSense{});
   EXPECT_TRUE(inexperienced.Update(set, {stir}, TimeFromSeconds(6), Identity).empty());
-}
-
-std::shared_ptr<const learning::LoadedModel> Experienced() {
-  auto experienced = std::make_shared<learning::LoadedModel>();
-  const auto m = Model();
-  experienced->model = std::make_unique<CountingModel>();
-  experienced->classes = m->classes;
-  experienced->preprocessing = m->preprocessing;
-  experienced->participants = {{"stir", {{{"soup_bowl", "wooden_spoon"}, 1.0}}}, {"put", {{{"cup", "plate"}, 1.0}}}};
-  return experienced;
 }
 
 // A second soup bowl that appears where the spoon vanished, beside the

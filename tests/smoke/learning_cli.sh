@@ -49,6 +49,8 @@ expect_exit 1 "dataset: no file $dir/none.json" train --data "$dir/none.json" --
 expect_exit 1 "$dir/broken.json" train --data "$dir/broken.json" --out "$dir/m.json"
 expect_exit 2 "--segment 'diagonal' is not action-window or motion" dataset build --out "$dir/d.json" --segment diagonal
 expect_exit 2 "unknown evaluation 'vibes'" evaluate vibes
+expect_exit 2 "--actions: unknown scenario 'juggle'" evaluate tracking --actions stir,juggle
+expect_exit 2 "--scenarios must be in [1, 1000] for tracking" evaluate tracking --scenarios 0
 expect_exit 2 "--models: 'svm'" evaluate complexity --data "$dir/tiny.json" --models svm
 expect_exit 2 "real-actions needs --take" evaluate real-actions --model-files "$dir/m.json"
 expect_exit 2 "--actions '$dir/none.json' is not builtin, none or a model file" serve --actions "$dir/none.json"

@@ -12,7 +12,13 @@
 //              category_accuracy, mota, motp_m, ...) and a "scenarios" array
 //              with the same per scenario, plus its objects and anchors.
 //              Progress on stderr.
-// A thin edge over pipeline::EvaluateAnchoring.
+//   tracking   (issue 4) runs the contact scenarios (--actions, stir and
+//              slice by default) for N seeds each, from --seed on, through the
+//              Perceiver and scores how the track that first lies on each
+//              object of interest keeps it (pipeline::EvaluateTracking: median
+//              and max drift, frames lost). Prints a Markdown table, or with
+//              --json one object with a "runs" array.
+// A thin edge over pipeline::EvaluateAnchoring and pipeline::EvaluateTracking.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +32,8 @@
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/evaluation.h"
+#include "anchoring/pipeline/tracking_evaluation.h"
+#include "anchoring/sim/scenario.h"
 #include "commands.h"
 #include "config.h"
 #include "learning_commands.h"
@@ -149,14 +157,92 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
   return out.str();
 }
 
+int RunTrackingEvaluation(const po::variables_map& vm) {
+  const int seeds = vm["scenarios"].as<int>();
+  if (seeds < 1 || seeds > 1000) return UsageError("evaluate", "--scenarios must be in [1, 1000] for tracking, not " + std::to_string(seeds));
+  Result<std::uint64_t> first_seed = ParseSeed(vm["seed"].as<std::string>());
+  if (!first_seed.ok()) return UsageError("evaluate", first_seed.status().message());
+  std::vector<std::string> actions;
+  std::stringstream list(vm["actions"].as<std::string>());
+  for (std::string a; std::getline(list, a, ',');) {
+    const auto& names = sim::ScenarioNames();
+    if (std::find(names.begin(), names.end(), a) == names.end())
+      return UsageError("evaluate", "--actions: unknown scenario '" + a + "'; use pour, stir, put, grate or slice");
+    actions.push_back(a);
+  }
+  if (actions.empty()) return UsageError("evaluate", "--actions names no scenario");
+  pipeline::TrackingEvaluationOptions options;
+  const std::string classifier = vm["classifier"].as<std::string>();
+  if (classifier == "builtin") {
+    Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
+        BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
+    if (!builtin.ok()) {
+      std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
+      return kExitFailure;
+    }
+    options.classifier = *builtin;
+  } else if (classifier != "none") {
+    return UsageError("evaluate", "--classifier '" + classifier + "' is not builtin or none");
+  }
+  Json runs = Json::array();
+  std::ostringstream table;
+  table << "| scenario | seed | object | category | median drift (mm) | max (mm) | frames lost |\n"
+        << "|---|---|---|---|---|---|---|\n";
+  int kept = 0, objects = 0;
+  for (const std::string& action : actions)
+    for (int i = 0; i < seeds; ++i) {
+      options.scenario = action;
+      options.seed = *first_seed + static_cast<std::uint64_t>(i);
+      std::cerr << "tracking: " << action << " seed " << options.seed << " ..." << std::endl;
+      const Result<pipeline::TrackingEvaluation> e = pipeline::EvaluateTracking(options);
+      if (!e.ok()) {
+        std::cerr << "anchord evaluate: " << e.status().message() << "\n";
+        return kExitFailure;
+      }
+      Json run{{"scenario", action}, {"seed", options.seed}, {"seconds", Round(e->seconds, 100)}};
+      Json objs = Json::array();
+      for (const pipeline::TrackedObject& o : e->objects) {
+        ++objects;
+        const bool ok = o.tracked && o.lost_frames == 0 && o.median_error_m <= 0.015;
+        kept += ok;
+        objs.push_back({{"object_id", o.object_id},
+                        {"category", o.category},
+                        {"tracked", o.tracked},
+                        {"frames", o.frames},
+                        {"lost_frames", o.lost_frames},
+                        {"relearnt_off_frames", o.relearnt_off_frames},
+                        {"median_error_m", Round(o.median_error_m, 1e5)},
+                        {"max_error_m", Round(o.max_error_m, 1e5)},
+                        {"kept", ok}});
+        table << "| " << action << " | " << options.seed << " | " << o.object_id << " | " << o.category << " | "
+              << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
+              << o.lost_frames << " of " << o.frames << " |\n";
+      }
+      run["objects"] = objs;
+      runs.push_back(run);
+    }
+  if (vm.count("json")) {
+    std::cout << Json{{"evaluate", "tracking"}, {"first_seed", *first_seed}, {"seeds", seeds},
+                      {"classifier", classifier}, {"objects", objects}, {"kept", kept}, {"runs", runs}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << table.str() << "\nKept (never lost, median drift <= 15 mm): " << kept << " of " << objects
+              << " objects.\n";
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 po::options_description EvaluateFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, learning, complexity (Figure 7), real-actions or "
-       "online-actions")
-      ("scenarios", po::value<int>()->default_value(20), "scenarios to run, cycling pour, stir, put, grate, slice")
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, tracking, learning, complexity (Figure 7), real-actions "
+       "or online-actions")
+      ("scenarios", po::value<int>()->default_value(20),
+       "scenarios to run, cycling pour, stir, put, grate, slice; tracking: seeds per action")
+      ("actions", po::value<std::string>()->default_value("stir,slice"), "tracking: scenarios, comma-separated")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
       ("classifier", po::value<std::string>()->default_value("builtin"),
@@ -192,9 +278,10 @@ int RunEvaluate(const po::variables_map& vm) {
   if (what == "real-actions") return RunRealActionsEvaluation(vm);
   if (what == "complexity") return RunComplexityEvaluation(vm);
   if (what == "online-actions") return RunOnlineActionsEvaluation(vm);
+  if (what == "tracking") return RunTrackingEvaluation(vm);
   if (what != "anchoring")
     return UsageError("evaluate", "unknown evaluation '" + what +
-                                      "'; use anchoring, learning, complexity, real-actions or online-actions");
+                                      "'; use anchoring, tracking, learning, complexity, real-actions or online-actions");
   pipeline::AnchoringEvaluationOptions options;
   options.scenarios = vm["scenarios"].as<int>();
   if (options.scenarios < 1 || options.scenarios > 10000)

@@ -17,6 +17,7 @@
 #include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/perception/perceiver.h"
 #include "anchoring/pipeline/classifier_training.h"
+#include "anchoring/pipeline/tracking_evaluation.h"
 #include "anchoring/sim/scenario.h"
 #include "anchoring/sim/scene.h"
 #include "anchoring/sim/sim_source.h"
@@ -27,7 +28,6 @@ namespace {
 constexpr double kMinRecall = 0.95;
 constexpr double kMaxMedianCentroidErrorM = 0.01;
 constexpr double kMaxMedianTrackErrorM = 0.015;
-constexpr float kMaxAssociationM = 0.03f;  // a track lies on an object: this near its visible centroid
 constexpr float kTouchDepthM = 0.03f;
 
 double Median(std::vector<double> v) {
@@ -139,19 +139,12 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
   EXPECT_GE(ScoreSegmentation().recall, kMinRecall);
 }
 
-// Runs the Perceiver over a whole scenario and follows, for each of its two
-// objects of interest, the track that first lies on it (within 3 cm of its
-// visible centroid), until the end, each object on its own. A track follows a
-// point fixed to the object: where it was when it learnt its model (at
-// seeding, and again at each refresh), not the 3D centroid. The error is the
-// track's position against where that point truly is now, moved and turned
-// with the object since (its drift; segmentation's own error is scored
-// above). A track that re-learns its model more than 3 cm from the object's
-// visible centroid has left it: each frame from then until it re-learns on
-// the object again counts as lost, as do frames after it ended.
-// The Perceiver runs as in the daemon, with the built-in classifier (trained
-// here on a small simulated set): a track that loses its object is found
-// again by category.
+// The tracker through contact (pipeline::EvaluateTracking, which says how it
+// scores): each object of interest kept by the track that first lay on it,
+// never lost, with a median drift <= 1.5 cm. The Perceiver runs as in the
+// daemon, with the built-in classifier (trained here on a small simulated
+// set): a track that loses its object is found again by category.
+// `anchord evaluate tracking` runs the same over several seeds.
 std::shared_ptr<const perception::Classifier> SmallBuiltinClassifier() {
   pipeline::ClassifierDataOptions options;
   options.scenarios = 15;
@@ -165,77 +158,22 @@ std::shared_ptr<const perception::Classifier> SmallBuiltinClassifier() {
 }
 
 void TrackThrough(const std::string& name) {
-  Result<sim::Scenario> scenario = sim::Scenario::Make(name, 5);
-  ASSERT_TRUE(scenario.ok());
-  std::shared_ptr<const perception::Classifier> classifier = SmallBuiltinClassifier();
-  ASSERT_NE(classifier, nullptr);
-  perception::Perceiver perceiver(perception::PerceiverOptions{}, classifier);
-  sim::Renderer renderer;
-  const std::vector<int> ids = scenario->objects_of_interest();
-  std::map<int, TrackId> track_of;
-  std::map<int, Eigen::Vector3f> offset;        // tracked point minus the true centroid, table frame, when the track took the object
-  std::map<int, Eigen::Quaternionf> turned_from;  // the object's true orientation then
-  std::map<int, std::uint64_t> generation;        // the track's model generation then
-  const Eigen::Isometry3f table_from_camera = sim::CameraPose(scenario->SceneAt(0).camera);
-  std::map<int, std::vector<double>> errors;  // per object
-  std::map<int, int> lost;                    // frames without its track, per object
-  std::map<int, int> relearnt_off;            // of those, frames its track re-learnt off the object
-  const int frames = scenario->FrameCount(30.0);
-  for (int k = 0; k < frames; ++k) {
-    const Frame f = sim::RenderScenarioFrame(*scenario, k, 30.0, renderer);
-    ASSERT_TRUE(perceiver.Perceive(f).ok());
-    std::map<int, const ObjectTruth*> truth;
-    for (const ObjectTruth& o : f.truth->objects) truth[o.object_id] = &o;
-    const std::vector<perception::TrackState> tracks = perceiver.tracks();
-    for (int id : ids) {
-      const auto visible = VisibleCentroid(f, id);
-      // The point a track follows: its own position when it learnt its model,
-      // fixed to the object and turned with it since.
-      auto take_reference = [&](const perception::TrackState& s) {
-        offset[id] = table_from_camera.linear() * (s.position - truth[id]->position_camera);
-        turned_from[id] = truth[id]->orientation_table;
-        generation[id] = s.model_generation;
-      };
-      if (!track_of.count(id)) {
-        for (const perception::TrackState& s : tracks)
-          if (visible && (s.position - *visible).norm() < kMaxAssociationM) {
-            track_of[id] = s.id;
-            take_reference(s);
-            break;
-          }
-        continue;
-      }
-      const auto it = std::find_if(tracks.begin(), tracks.end(),
-                                   [&](const perception::TrackState& s) { return s.id == track_of[id]; });
-      if (it == tracks.end()) {
-        ++lost[id];
-        continue;
-      }
-      if (it->model_generation != generation[id]) {
-        // It re-learnt its model: from the object, or it has left it.
-        if (!visible || (it->position - *visible).norm() >= kMaxAssociationM) {
-          ++relearnt_off[id];
-          ++lost[id];
-          continue;
-        }
-        take_reference(*it);
-      }
-      const Eigen::Vector3f turned_offset =
-          table_from_camera.linear().transpose() *
-          ((truth[id]->orientation_table * turned_from[id].conjugate()) * offset[id]);
-      errors[id].push_back((it->position - (truth[id]->position_camera + turned_offset)).norm());
-    }
-  }
-  ASSERT_EQ(track_of.size(), ids.size()) << name << ": an object of interest was never tracked";
+  pipeline::TrackingEvaluationOptions options;
+  options.scenario = name;
+  options.seed = 5;
+  options.classifier = SmallBuiltinClassifier();
+  ASSERT_NE(options.classifier, nullptr);
+  Result<pipeline::TrackingEvaluation> evaluation = pipeline::EvaluateTracking(options);
+  ASSERT_TRUE(evaluation.ok()) << evaluation.status();
   // Each object on its own: a well-tracked bowl must not hide a lost spoon.
-  for (int id : ids) {
-    const std::vector<double>& e = errors[id];
-    ASSERT_FALSE(e.empty()) << name << ": object " << id;
-    std::cout << name << ", object " << id << ": " << frames << " frames, median track error " << Median(e) * 1000
-              << " mm, max " << *std::max_element(e.begin(), e.end()) * 1000 << " mm, frames lost " << lost[id]
-              << " (re-learnt off the object " << relearnt_off[id] << ")\n";
-    EXPECT_EQ(lost[id], 0) << name << ": object " << id;
-    EXPECT_LE(Median(e), kMaxMedianTrackErrorM) << name << ": object " << id;
+  for (const pipeline::TrackedObject& o : evaluation->objects) {
+    ASSERT_TRUE(o.tracked) << name << ": object " << o.object_id << " was never tracked";
+    ASSERT_GT(o.scored_frames, 0) << name << ": object " << o.object_id;
+    std::cout << name << ", object " << o.object_id << ": " << o.frames << " frames, median track error "
+              << o.median_error_m * 1000 << " mm, max " << o.max_error_m * 1000 << " mm, frames lost "
+              << o.lost_frames << " (re-learnt off the object " << o.relearnt_off_frames << ")\n";
+    EXPECT_EQ(o.lost_frames, 0) << name << ": object " << o.object_id;
+    EXPECT_LE(o.median_error_m, kMaxMedianTrackErrorM) << name << ": object " << o.object_id;
   }
 }
 

@@ -1,0 +1,65 @@
+// The tracker through contact and occlusion, against the simulator's ground
+// truth (issue 4): one scenario run through the Perceiver as in the daemon,
+// and, for each of its two objects of interest, how well the track that first
+// lies on it keeps it until the end.
+//
+// The score, per object: the track that first lies on it (within
+// association_radius_m of the centroid of its truly visible points) is
+// followed to the end, each object on its own. A track follows a point fixed
+// to the object: where it was when it learnt its model (at seeding, and again
+// at each refresh), not the 3D centroid. The error is the track's position
+// against where that point truly is now, moved and turned with the object
+// since (its drift; segmentation's own error is scored elsewhere). A track
+// that re-learns its model association_radius_m or more from the object's
+// visible centroid has left it: each frame from then until it re-learns on
+// the object again counts as lost, as do frames after the track ended.
+//
+// `anchord evaluate tracking` runs this over several seeds; the perception
+// test runs one seed and asserts on it. Pure but for the time it takes
+// (about 10 s a scenario on the reference machine).
+#ifndef ANCHORING_PIPELINE_TRACKING_EVALUATION_H_
+#define ANCHORING_PIPELINE_TRACKING_EVALUATION_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "anchoring/core/status.h"
+#include "anchoring/perception/classifier.h"
+#include "anchoring/perception/perceiver.h"
+
+namespace anchoring::pipeline {
+
+struct TrackingEvaluationOptions {
+  std::string scenario = "stir";  // sim::ScenarioNames()
+  std::uint64_t seed = 5;
+  float association_radius_m = 0.03f;
+  perception::PerceiverOptions perceiver;
+  std::shared_ptr<const perception::Classifier> classifier;  // may be null (then no re-detection by category)
+};
+
+struct TrackedObject {
+  int object_id = 0;
+  std::string category;
+  int frames = 0;            // in the scenario
+  int scored_frames = 0;     // frames with an error (the track on the object)
+  int lost_frames = 0;       // frames without its track, or with its track re-learnt off the object
+  int relearnt_off_frames = 0;  // of those, the frames its track had re-learnt off the object
+  double median_error_m = 0, max_error_m = 0;
+  bool tracked = false;      // a track ever lay on it
+};
+
+struct TrackingEvaluation {
+  std::string scenario;
+  std::uint64_t seed = 0;
+  std::vector<TrackedObject> objects;  // the scenario's objects of interest, in order
+  double seconds = 0;
+};
+
+/// Unknown scenario names are InvalidArgument; perception errors are passed on.
+Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& options);
+
+}  // namespace anchoring::pipeline
+
+#endif  // ANCHORING_PIPELINE_TRACKING_EVALUATION_H_

@@ -1,0 +1,129 @@
+#include "anchoring/pipeline/tracking_evaluation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <optional>
+
+#include "anchoring/core/ground_truth.h"
+#include "anchoring/sim/scenario.h"
+#include "anchoring/sim/scene.h"
+#include "anchoring/sim/sim_source.h"
+
+namespace anchoring::pipeline {
+
+namespace {
+
+constexpr double kFps = 30.0;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// The centroid of the frame's points where the truth says the object is visible.
+std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i)
+    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
+      sum += f.points[i].cast<double>();
+      ++n;
+    }
+  if (n == 0) return std::nullopt;
+  return (sum / n).cast<float>();
+}
+
+// What is followed of one object of interest.
+struct Followed {
+  std::optional<TrackId> track;
+  Eigen::Vector3f offset = Eigen::Vector3f::Zero();  // tracked point minus the true centroid, table frame, when taken
+  Eigen::Quaternionf turned_from = Eigen::Quaternionf::Identity();  // the object's true orientation then
+  std::uint64_t generation = 0;                      // the track's model generation then
+  std::vector<double> errors;
+  int lost = 0, relearnt_off = 0;
+};
+
+}  // namespace
+
+Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  ANCHORING_ASSIGN_OR_RETURN(sim::Scenario scenario, sim::Scenario::Make(options.scenario, options.seed));
+  perception::Perceiver perceiver(options.perceiver, options.classifier);
+  sim::Renderer renderer;
+  const std::vector<int> ids = scenario.objects_of_interest();
+  std::map<int, Followed> followed;
+  std::map<int, std::string> category;
+  const Eigen::Isometry3f table_from_camera = sim::CameraPose(scenario.SceneAt(0).camera);
+  const int frames = scenario.FrameCount(kFps);
+  for (int k = 0; k < frames; ++k) {
+    const Frame f = sim::RenderScenarioFrame(scenario, k, kFps, renderer);
+    ANCHORING_RETURN_IF_ERROR(perceiver.Perceive(f).status());
+    std::map<int, const ObjectTruth*> truth;
+    for (const ObjectTruth& o : f.truth->objects) truth[o.object_id] = &o;
+    const std::vector<perception::TrackState> tracks = perceiver.tracks();
+    for (int id : ids) {
+      if (!truth.count(id)) continue;
+      category[id] = truth[id]->category;
+      Followed& o = followed[id];
+      const std::optional<Eigen::Vector3f> visible = VisibleCentroid(f, id);
+      // The point a track follows: its own position when it learnt its model,
+      // fixed to the object and turned with it since.
+      auto take_reference = [&](const perception::TrackState& s) {
+        o.offset = table_from_camera.linear() * (s.position - truth[id]->position_camera);
+        o.turned_from = truth[id]->orientation_table;
+        o.generation = s.model_generation;
+      };
+      if (!o.track) {
+        for (const perception::TrackState& s : tracks)
+          if (visible && (s.position - *visible).norm() < options.association_radius_m) {
+            o.track = s.id;
+            take_reference(s);
+            break;
+          }
+        continue;
+      }
+      const auto it = std::find_if(tracks.begin(), tracks.end(),
+                                   [&](const perception::TrackState& s) { return s.id == *o.track; });
+      if (it == tracks.end()) {
+        ++o.lost;
+        continue;
+      }
+      if (it->model_generation != o.generation) {
+        // It re-learnt its model: from the object, or it has left it.
+        if (!visible || (it->position - *visible).norm() >= options.association_radius_m) {
+          ++o.relearnt_off;
+          ++o.lost;
+          continue;
+        }
+        take_reference(*it);
+      }
+      const Eigen::Vector3f turned_offset =
+          table_from_camera.linear().transpose() *
+          ((truth[id]->orientation_table * o.turned_from.conjugate()) * o.offset);
+      o.errors.push_back((it->position - (truth[id]->position_camera + turned_offset)).norm());
+    }
+  }
+  TrackingEvaluation out;
+  out.scenario = options.scenario;
+  out.seed = options.seed;
+  for (int id : ids) {
+    const Followed& o = followed[id];
+    TrackedObject t;
+    t.object_id = id;
+    t.category = category[id];
+    t.frames = frames;
+    t.tracked = o.track.has_value();
+    t.scored_frames = static_cast<int>(o.errors.size());
+    t.lost_frames = o.lost;
+    t.relearnt_off_frames = o.relearnt_off;
+    t.median_error_m = Median(o.errors);
+    t.max_error_m = o.errors.empty() ? 0 : *std::max_element(o.errors.begin(), o.errors.end());
+    out.objects.push_back(std::move(t));
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace anchoring::pipeline

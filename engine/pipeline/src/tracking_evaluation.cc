@@ -22,19 +22,6 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The centroid of the frame's points where the truth says the object is visible.
-std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (std::size_t i = 0; i < f.points.size(); ++i)
-    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
-      sum += f.points[i].cast<double>();
-      ++n;
-    }
-  if (n == 0) return std::nullopt;
-  return (sum / n).cast<float>();
-}
-
 // What is followed of one object of interest.
 struct Followed {
   std::optional<TrackId> track;
@@ -46,6 +33,18 @@ struct Followed {
 };
 
 }  // namespace
+
+std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i)
+    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
+      sum += f.points[i].cast<double>();
+      ++n;
+    }
+  if (n == 0) return std::nullopt;
+  return (sum / n).cast<float>();
+}
 
 Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& options) {
   const auto start = std::chrono::steady_clock::now();

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -157,6 +158,22 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
   return out.str();
 }
 
+// --classifier: builtin (cached in DATA_DIR/models, trained at first use) or
+// none (null). Returns the exit code when it cannot, having said why.
+std::optional<int> ClassifierFromFlag(const std::string& flag, const perception::SegmenterOptions& segmenter,
+                                      std::shared_ptr<const perception::Classifier>* out) {
+  if (flag == "none") return std::nullopt;
+  if (flag != "builtin") return UsageError("evaluate", "--classifier '" + flag + "' is not builtin or none");
+  Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin =
+      pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(DefaultDataDir()), segmenter);
+  if (!builtin.ok()) {
+    std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
+    return kExitFailure;
+  }
+  *out = *builtin;
+  return std::nullopt;
+}
+
 int RunTrackingEvaluation(const po::variables_map& vm) {
   const int seeds = vm["scenarios"].as<int>();
   if (seeds < 1 || seeds > 1000) return UsageError("evaluate", "--scenarios must be in [1, 1000] for tracking, not " + std::to_string(seeds));
@@ -173,17 +190,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   if (actions.empty()) return UsageError("evaluate", "--actions names no scenario");
   pipeline::TrackingEvaluationOptions options;
   const std::string classifier = vm["classifier"].as<std::string>();
-  if (classifier == "builtin") {
-    Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
-        BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
-    if (!builtin.ok()) {
-      std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
-      return kExitFailure;
-    }
-    options.classifier = *builtin;
-  } else if (classifier != "none") {
-    return UsageError("evaluate", "--classifier '" + classifier + "' is not builtin or none");
-  }
+  if (const std::optional<int> failed = ClassifierFromFlag(classifier, options.perceiver.segmenter, &options.classifier))
+    return *failed;
   Json runs = Json::array();
   std::ostringstream table;
   table << "| scenario | seed | object | category | median drift (mm) | max (mm) | frames lost |\n"
@@ -304,17 +312,8 @@ int RunEvaluate(const po::variables_map& vm) {
   if (!(options.scenario.occlusion_s >= 0 && options.scenario.occlusion_s <= 5))
     return UsageError("evaluate", "--occlusion must be in [0, 5] seconds");
   const std::string classifier = vm["classifier"].as<std::string>();
-  if (classifier == "builtin") {
-    Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin = pipeline::LoadOrTrainBuiltinClassifier(
-        BuiltinClassifierPath(DefaultDataDir()), options.perceiver.segmenter);
-    if (!builtin.ok()) {
-      std::cerr << "anchord evaluate: " << builtin.status().message() << "\n";
-      return kExitFailure;
-    }
-    options.classifier = *builtin;
-  } else if (classifier != "none") {
-    return UsageError("evaluate", "--classifier '" + classifier + "' is not builtin or none");
-  }
+  if (const std::optional<int> failed = ClassifierFromFlag(classifier, options.perceiver.segmenter, &options.classifier))
+    return *failed;
   const std::string feedback = vm["feedback"].as<std::string>();
   if (feedback != "on" && feedback != "off")
     return UsageError("evaluate", "--feedback must be on or off, not '" + feedback + "'");

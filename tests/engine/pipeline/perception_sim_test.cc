@@ -36,19 +36,6 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The centroid of the frame's points where the truth says the object is visible.
-std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (std::size_t i = 0; i < f.points.size(); ++i)
-    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
-      sum += f.points[i].cast<double>();
-      ++n;
-    }
-  if (n == 0) return std::nullopt;
-  return (sum / n).cast<float>();
-}
-
 // Whether the object's mask borders another object's (or the hand's) at a
 // similar depth: then they touch, and segmentation may rightly merge them.
 bool Touches(const Frame& f, int id) {
@@ -121,7 +108,7 @@ SegmentationScore ScoreSegmentation() {
           continue;
         }
         ++found;
-        if (auto truth = VisibleCentroid(f, o.object_id)) errors.push_back((percepts[best].position - *truth).norm());
+        if (auto truth = pipeline::VisibleCentroid(f, o.object_id)) errors.push_back((percepts[best].position - *truth).norm());
       }
     }
   }

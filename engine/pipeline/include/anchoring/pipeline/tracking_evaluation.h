@@ -21,10 +21,13 @@
 #define ANCHORING_PIPELINE_TRACKING_EVALUATION_H_
 
 #include <cstdint>
+#include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "anchoring/core/frame.h"
 #include "anchoring/core/status.h"
 #include "anchoring/perception/classifier.h"
 #include "anchoring/perception/perceiver.h"
@@ -59,6 +62,11 @@ struct TrackingEvaluation {
 
 /// Unknown scenario names are InvalidArgument; perception errors are passed on.
 Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& options);
+
+/// The centroid of the frame's points where its truth says the object is
+/// visible (the nearest surface, with depth); none when it is hidden. The
+/// frame must carry its truth.
+std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& frame, int object_id);
 
 }  // namespace anchoring::pipeline
 

@@ -176,7 +176,8 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
 
 int RunTrackingEvaluation(const po::variables_map& vm) {
   const int seeds = vm["scenarios"].as<int>();
-  if (seeds < 1 || seeds > 1000) return UsageError("evaluate", "--scenarios must be in [1, 1000] for tracking, not " + std::to_string(seeds));
+  if (seeds < 1 || seeds > 1000)
+    return UsageError("evaluate", "--scenarios must be in [1, 1000] for tracking, not " + std::to_string(seeds));
   Result<std::uint64_t> first_seed = ParseSeed(vm["seed"].as<std::string>());
   if (!first_seed.ok()) return UsageError("evaluate", first_seed.status().message());
   std::vector<std::string> actions;
@@ -211,7 +212,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
       Json objs = Json::array();
       for (const pipeline::TrackedObject& o : e->objects) {
         ++objects;
-        const bool ok = o.tracked && o.lost_frames == 0 && o.median_error_m <= 0.015;
+        const bool ok = o.kept();
         kept += ok;
         objs.push_back({{"object_id", o.object_id},
                         {"category", o.category},
@@ -235,8 +236,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                      .dump()
               << "\n";
   } else {
-    std::cout << table.str() << "\nKept (never lost, median drift <= 15 mm): " << kept << " of " << objects
-              << " objects.\n";
+    std::cout << table.str() << "\nKept (never lost, median drift <= " << pipeline::kKeptMedianDriftM * 1000
+              << " mm): " << kept << " of " << objects << " objects.\n";
   }
   return kExitOk;
 }

@@ -27,7 +27,6 @@ namespace {
 
 constexpr double kMinRecall = 0.95;
 constexpr double kMaxMedianCentroidErrorM = 0.01;
-constexpr double kMaxMedianTrackErrorM = 0.015;
 constexpr float kTouchDepthM = 0.03f;
 
 double Median(std::vector<double> v) {
@@ -160,7 +159,7 @@ void TrackThrough(const std::string& name) {
               << o.median_error_m * 1000 << " mm, max " << o.max_error_m * 1000 << " mm, frames lost "
               << o.lost_frames << " (re-learnt off the object " << o.relearnt_off_frames << ")\n";
     EXPECT_EQ(o.lost_frames, 0) << name << ": object " << o.object_id;
-    EXPECT_LE(o.median_error_m, kMaxMedianTrackErrorM) << name << ": object " << o.object_id;
+    EXPECT_LE(o.median_error_m, pipeline::kKeptMedianDriftM) << name << ": object " << o.object_id;
   }
 }
 

@@ -42,6 +42,10 @@ struct TrackingEvaluationOptions {
   std::shared_ptr<const perception::Classifier> classifier;  // may be null (then no re-detection by category)
 };
 
+/// Issue 4's target: a kept object is never lost and drifts at most this
+/// much (median).
+constexpr double kKeptMedianDriftM = 0.015;
+
 struct TrackedObject {
   int object_id = 0;
   std::string category;
@@ -51,6 +55,7 @@ struct TrackedObject {
   int relearnt_off_frames = 0;  // of those, the frames its track had re-learnt off the object
   double median_error_m = 0, max_error_m = 0;
   bool tracked = false;      // a track ever lay on it
+  bool kept() const { return tracked && lost_frames == 0 && median_error_m <= kKeptMedianDriftM; }
 };
 
 struct TrackingEvaluation {

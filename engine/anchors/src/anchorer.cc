@@ -26,6 +26,22 @@ std::string CategoryOfSymbol(const std::string& symbol) {
   return category;
 }
 
+namespace {
+// The category and confidence from the distribution: its top, unless
+// feedback decided the category (then only the confidence follows).
+void SetCategoryFromDistribution(Anchor& a) {
+  if (a.category_distribution.empty()) return;
+  if (a.category_decided) {
+    a.confidence = a.category_distribution[a.category];
+    return;
+  }
+  const auto best = std::max_element(a.category_distribution.begin(), a.category_distribution.end(),
+                                     [](const auto& x, const auto& y) { return x.second < y.second; });
+  a.category = best->first;
+  a.confidence = best->second;
+}
+}  // namespace
+
 Anchorer::Anchorer(AnchorerOptions options, std::vector<std::unique_ptr<VolatileAttributeExtractor>> extra)
     : options_(options), extra_attributes_(std::move(extra)), snapshot_(std::make_shared<AnchorSet>()) {
   ANCHORING_THROW_UNLESS(options_.th_obj > 0 && options_.th_obj < 1, options_.th_obj);
@@ -53,14 +69,7 @@ void Anchorer::Observe(Anchor& anchor, const Percept& percept, Time stamp, Ancho
     }
     for (const auto& [category, p] : seen)
       if (!anchor.category_distribution.count(category)) anchor.category_distribution[category] = p / n;
-    if (anchor.category_decided) {
-      anchor.confidence = anchor.category_distribution[anchor.category];
-    } else {
-      const auto best = std::max_element(anchor.category_distribution.begin(), anchor.category_distribution.end(),
-                                         [](const auto& a, const auto& b) { return a.second < b.second; });
-      anchor.category = best->first;
-      anchor.confidence = best->second;
-    }
+    SetCategoryFromDistribution(anchor);
   }
   auto append = [&](const std::string& name, std::vector<float> values) {
     std::deque<Sample>& series = anchor.volatile_attributes[name];
@@ -216,13 +225,6 @@ AnchorDelta Anchorer::Update(const PerceptSet& percepts) {
 }
 
 namespace {
-void SetCategoryFromDistribution(Anchor& a) {
-  if (a.category_distribution.empty()) return;
-  const auto best = std::max_element(a.category_distribution.begin(), a.category_distribution.end(),
-                                     [](const auto& x, const auto& y) { return x.second < y.second; });
-  a.category = best->first;
-  a.confidence = best->second;
-}
 Anchor WithoutSeries(const Anchor& a) {
   Anchor copy = a;
   copy.volatile_attributes.clear();
@@ -259,10 +261,7 @@ Result<AnchorDelta> Anchorer::Merge(const AnchorId& fragment_id, const AnchorId&
     for (const auto& [c, p] : frag.category_distribution) merged[c] += p * n_frag;
     for (auto& [c, p] : merged) p /= n_into + n_frag;
     into.category_distribution = std::move(merged);
-    if (into.category_decided)
-      into.confidence = into.category_distribution[into.category];
-    else
-      SetCategoryFromDistribution(into);
+    SetCategoryFromDistribution(into);
   }
   if (!category.empty() && into.category == category) into.category_decided = true;
   into.category_observations += frag.category_observations;

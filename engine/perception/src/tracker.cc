@@ -68,6 +68,7 @@ struct TrackerPool::Filter {
   std::vector<Eigen::Vector2f> chroma;  // model point colours
   std::vector<Pose> particles;
   std::vector<float> log_weights;
+  Eigen::Vector3d still_sum = Eigen::Vector3d::Zero();  // of the estimates since it has been still
 };
 
 namespace {
@@ -75,6 +76,7 @@ namespace {
 struct Score {
   float cost = 0;  // sum over model points
   int inliers = 0, visible = 0, occluded = 0;
+  int contradicting = 0;  // visible, not clearly in front of the model point, and no inlier: the object is not there
 };
 
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
@@ -120,6 +122,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
     const float c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
     s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
     if (d2 < inlier_d2 && c2 < inlier_c2) ++s.inliers;
+    else if (obs.z() >= p.z() - 2.0f * o.distance_sigma_m) ++s.contradicting;  // not a finger on top of it
   }
   return s;
 }
@@ -205,6 +208,7 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
       p.q = (p.q * unturn).normalized();
     }
     f.orientation = Eigen::Quaternionf::Identity();
+    f.still_sum += f.state.still_frames * shift.cast<double>();
     f.state.position = centroid;
     f.state.rotation_rad = 0.0f;
     f.state.model_generation = ++models_learnt_;
@@ -222,8 +226,32 @@ void TrackerPool::Update(const Frame& frame) {
     const Pose previous{f.state.position, f.orientation};
     const Eigen::Quaternionf turn = ExpRotation(f.angular_velocity);
     const Pose predicted{previous.t + f.state.velocity, (turn * previous.q).normalized()};
-    const Score at_prediction = ScoreAt(f, predicted, frame, options_);
     const int model_size = static_cast<int>(f.model.size());
+    // Held: still, and nothing here says it moved (see tracker.h). Its
+    // filter is not run; the particles wait where they were.
+    f.state.held = false;
+    if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
+      const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
+      const Score here = ScoreAt(f, rest, frame, options_);
+      if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting)) {
+        f.state.held = true;
+        f.state.position = rest.t;
+        f.state.velocity.setZero();
+        f.angular_velocity.setZero();
+        f.state.visible = static_cast<float>(here.visible) / std::max(1, model_size);
+        if (f.state.visible < options_.min_visible_fraction) {
+          ++f.state.occluded_frames;
+        } else {
+          f.state.support = static_cast<float>(here.inliers) / std::max(1, here.visible);
+          f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
+          f.state.occluded_frames = 0;
+        }
+        continue;
+      }
+      f.state.still_frames = 0;  // it moves: track it
+      f.still_sum.setZero();
+    }
+    const Score at_prediction = ScoreAt(f, predicted, frame, options_);
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
     if (visible_fraction < options_.min_visible_fraction) {
@@ -295,6 +323,16 @@ void TrackerPool::Update(const Frame& frame) {
     f.state.support = static_cast<float>(at_estimate.inliers) / std::max(1, at_estimate.visible);
     f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
     f.state.occluded_frames = 0;
+    // Still: the estimate stays within still_radius_m of its mean since it
+    // has been still (the filter's own jitter is a few millimetres a frame).
+    const bool still = f.state.still_frames == 0 ||
+                       (f.state.position.cast<double>() - f.still_sum / f.state.still_frames).norm() < options_.still_radius_m;
+    if (!still) {
+      f.state.still_frames = 0;
+      f.still_sum.setZero();
+    }
+    ++f.state.still_frames;
+    f.still_sum += f.state.position.cast<double>();
     f.state.velocity = options_.velocity_damping * (f.state.position - previous.t);
     f.angular_velocity = options_.velocity_damping * LogRotation(f.orientation * previous.q.conjugate());
     f.state.rotation_rad = LogRotation(f.orientation).norm();

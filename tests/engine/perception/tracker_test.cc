@@ -157,6 +157,39 @@ TEST(TrackerPoolTest, HoldsThroughAHalfSecondOcclusion) {
   EXPECT_NEAR(pool.tracks()[0].position.y(), 0.05f, kFollowTolerance);
 }
 
+// Issue 4, 2026-12-15: a still object that a hand covers stays exactly where
+// it lay, however little of it shows, even with a patch of its own colour
+// beside it that its model could slide onto; once the hand moves it (it no
+// longer is where it lay), the filter follows it again.
+TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
+  TrackerPool pool(TrackerOptions{});
+  Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+  const Patch sleeve{{0.10f, 0.0f}, 0.05f, 1.0f, kRed};
+  Patch hand{{-0.01f, 0.0f}, 0.045f, 0.97f, Rgb8{220, 170, 140}};
+  Frame first = Render({box});
+  pool.Seed(first, PixelsAt(first, 1.0f));
+  for (int i = 0; i < 15; ++i) pool.Update(Render({box}));
+  ASSERT_EQ(pool.size(), 1u);
+  const Eigen::Vector3f rest = pool.tracks()[0].position;
+  EXPECT_TRUE(pool.tracks()[0].held);
+  for (int i = 0; i < 30; ++i) {
+    pool.Update(Render({box, sleeve, hand}));
+    ASSERT_EQ(pool.size(), 1u);
+    EXPECT_TRUE(pool.tracks()[0].held) << "frame " << i;
+    EXPECT_LT((pool.tracks()[0].position - rest).norm(), 1e-6f) << "frame " << i;
+  }
+  EXPECT_LT(pool.tracks()[0].visible, 0.25f);
+  for (int i = 1; i <= 20; ++i) {  // carried down 5 mm a frame, the hand with it
+    box.center.y() = hand.center.y() = 0.005f * i;
+    pool.Update(Render({box, sleeve, hand}));
+  }
+  for (int i = 0; i < 5; ++i) pool.Update(Render({box, sleeve}));  // the hand lets go
+  EXPECT_TRUE(pool.DropLost().empty());
+  const TrackState s = pool.tracks()[0];
+  EXPECT_NEAR(s.position.x(), 0.0f, kFollowTolerance);
+  EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
+}
+
 // An object taken away is lost after lost_after_frames unsupported frames.
 TEST(TrackerPoolTest, LosesARemovedObject) {
   TrackerOptions options;

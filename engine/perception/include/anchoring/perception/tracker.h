@@ -15,6 +15,12 @@
 // model point is an occluder (no evidence either way), one behind it or
 // missing is evidence against the particle.
 //
+// A still object is held: once its estimate has stayed near its mean for a
+// few frames, the filter is not run while the frame does not contradict the
+// object there (an occluder in front is no evidence that it moved; the table
+// seen where it lay, or another colour at its depth, is). That keeps a knife
+// that the hand covers from sliding onto the hand, and saves the filter its work.
+//
 // Inputs:  organized Frames; Seed() with a cluster's pixel indices.
 // Outputs: tracks() with each track's position (model centroid), velocity,
 //          support and visibility; DropLost() removes tracks without support.
@@ -46,6 +52,14 @@ struct TrackerOptions {
   float footprint_distance_m = 0.025f; // a model point this close to its observation is in the footprint
   int lost_after_frames = 30;          // unsupported (not occluded) frames before a track is lost; 1 s at 30 Hz
   int lost_after_occluded_frames = 45; // occluded frames in a row before a track is lost; 1.5 s at 30 Hz
+  // A still object stays put until the frame contradicts it there: an object
+  // on a table moves only when something moves it, and a hand covering it is
+  // no evidence that it did (the filter would otherwise slide off it onto
+  // the hand, where more of its points find a match than under the hand).
+  bool hold_still = true;
+  int still_frames_to_hold = 8;        // frames the estimate stayed within still_radius_m of its mean before it is held there
+  float still_radius_m = 0.01f;
+  float hold_max_contradiction = 0.3f; // held while at most this fraction of its unoccluded points contradict it
   std::uint64_t seed = 1;
 };
 
@@ -62,6 +76,8 @@ struct TrackState {
   int unsupported_frames = 0;
   int occluded_frames = 0;  // in a row: frames it only predicted (less than min_visible_fraction visible)
   std::uint64_t age_frames = 0;
+  int still_frames = 0;     // in a row: frames the estimate barely moved, or was held
+  bool held = false;        // this frame: still, and not contradicted where it was
 };
 
 class TrackerPool {

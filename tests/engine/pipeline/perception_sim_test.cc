@@ -184,7 +184,7 @@ TEST(PerceptionSimTest, KeepsTheLemonWhileTheKnifeCutsIt) { TrackThrough("slice"
 //   fragment of it, cut off by the spoon and the hand, 5-7 cm off;
 // - the tool the hand carries, 2 of 20: mostly covered by the hand (a sixth
 //   of the knife shows), its filter only predicts while the hand carries it
-//   away, and the hand's track takes the tool's pixels into its own model.
+//   away, and when the tool shows again the hand's cluster takes it.
 TEST(PerceptionSimTest, DISABLED_KeepsTheBowlWhileTheSpoonStirsInIt) {
   TrackThrough("stir", kContactSeeds, {"soup_bowl"});
 }

@@ -127,6 +127,16 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
   return s;
 }
 
+// What a frame that the track saw (not occluded) says of it, scored where it
+// now stands: how much of it shows, how much of that matches, and the runs of
+// unsupported and occluded frames.
+void RecordEvidence(TrackState& state, const Score& at, int model_size, const TrackerOptions& o) {
+  state.visible = static_cast<float>(at.visible) / std::max(1, model_size);
+  state.support = static_cast<float>(at.inliers) / std::max(1, at.visible);
+  state.unsupported_frames = state.support < o.min_support ? state.unsupported_frames + 1 : 0;
+  state.occluded_frames = 0;
+}
+
 void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<int>& pixels, int model_points,
                 std::uint64_t& rng, Eigen::Vector3f* centroid_out) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -238,13 +248,12 @@ void TrackerPool::Update(const Frame& frame) {
         f.state.position = rest.t;
         f.state.velocity.setZero();
         f.angular_velocity.setZero();
-        f.state.visible = static_cast<float>(here.visible) / std::max(1, model_size);
-        if (f.state.visible < options_.min_visible_fraction) {
+        const float visible = static_cast<float>(here.visible) / std::max(1, model_size);
+        if (visible < options_.min_visible_fraction) {
+          f.state.visible = visible;
           ++f.state.occluded_frames;
         } else {
-          f.state.support = static_cast<float>(here.inliers) / std::max(1, here.visible);
-          f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
-          f.state.occluded_frames = 0;
+          RecordEvidence(f.state, here, model_size, options_);
         }
         continue;
       }
@@ -319,10 +328,7 @@ void TrackerPool::Update(const Frame& frame) {
     f.particles.swap(resampled);
 
     const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, frame, options_);
-    f.state.visible = static_cast<float>(at_estimate.visible) / std::max(1, model_size);
-    f.state.support = static_cast<float>(at_estimate.inliers) / std::max(1, at_estimate.visible);
-    f.state.unsupported_frames = f.state.support < options_.min_support ? f.state.unsupported_frames + 1 : 0;
-    f.state.occluded_frames = 0;
+    RecordEvidence(f.state, at_estimate, model_size, options_);
     // Still: the estimate stays within still_radius_m of its mean since it
     // has been still (the filter's own jitter is a few millimetres a frame).
     const bool still = f.state.still_frames == 0 ||

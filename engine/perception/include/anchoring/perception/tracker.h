@@ -76,7 +76,7 @@ struct TrackState {
   int unsupported_frames = 0;
   int occluded_frames = 0;  // in a row: frames it only predicted (less than min_visible_fraction visible)
   std::uint64_t age_frames = 0;
-  int still_frames = 0;     // in a row: frames the estimate barely moved, or was held
+  int still_frames = 0;     // in a row: frames the estimate stayed within still_radius_m of its mean (not counting held ones)
   bool held = false;        // this frame: still, and not contradicted where it was
 };
 

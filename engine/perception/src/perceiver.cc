@@ -258,7 +258,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
 
   // Track, then find which clusters each track explains.
   const auto tt = Clock::now();
-  pool_.Update(frame);
+  pool_.Update(frame, seg.table ? seg.table->coefficients : Eigen::Vector4f::Zero());
   for (TrackId lost : pool_.DropLost()) Retire(lost);
   ForgetDormant(frame.sequence);
   const std::vector<TrackState> tracks = pool_.tracks();
@@ -480,7 +480,11 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
         m.categories = classify(own[t]);
         m.frames_since_classified = 0;
       }
-      if (++m.frames_since_refresh >= static_cast<std::uint64_t>(options_.refresh_every_frames) && whole) {
+      // A held track is not re-learnt: it lies still where its model fits,
+      // and its cluster is as likely a part of it (a bowl that the hand and
+      // spoon cut in two) as the whole.
+      if (++m.frames_since_refresh >= static_cast<std::uint64_t>(options_.refresh_every_frames) && whole &&
+          !s.held) {
         pool_.Refresh(s.id, frame, seg.clusters[own[t]]);
         m.model_pixels = n;
         m.frames_since_refresh = 0;

@@ -11,8 +11,9 @@ namespace anchoring::perception {
 
 namespace {
 
-// splitmix64: a tiny, fast, well-mixed generator; the whole pool shares one
-// state so that a run is reproducible from TrackerOptions::seed.
+// splitmix64: a tiny, fast, well-mixed generator. Each track has its own
+// state, drawn from TrackerOptions::seed and its id, so that a run is
+// reproducible and one track's draws do not depend on the others.
 std::uint64_t NextRandom(std::uint64_t& state) {
   std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -69,6 +70,7 @@ struct TrackerPool::Filter {
   std::vector<Pose> particles;
   std::vector<float> log_weights;
   Eigen::Vector3d still_sum = Eigen::Vector3d::Zero();  // of the estimates since it has been still
+  std::uint64_t rng = 0;                                 // its random stream's state
 };
 
 namespace {
@@ -82,8 +84,25 @@ struct Score {
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
 constexpr float kNeutralCost = 2.0f;    // an occluded or unknown point: no evidence either way
 
-Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o) {
+// The table, when Update was given one. No model point goes into it: each
+// was learnt above the segmenter's height cut, so a pose that puts one
+// lower is not one the object can have (a flat model sunk into the table
+// would fit it). And the bare table seen where a model point stands is
+// evidence that the object is not there, however near in depth: a spoon
+// lifted off a wooden table leaves wood 1.4 cm under its model, a match in
+// depth and colour.
+struct Table {
+  Eigen::Vector4f plane = Eigen::Vector4f::Zero();  // n·p + d = height above it; zero: none
+  bool known() const { return plane.head<3>().squaredNorm() > 0; }
+  float Height(const Eigen::Vector3f& p) const { return plane.head<3>().dot(p) + plane.w(); }
+  bool Into(const Eigen::Vector3f& model, const TrackerOptions& o) const { return Height(model) < o.table_min_height_m; }
+  bool Bare(const Eigen::Vector3f& seen, const TrackerOptions& o) const { return Height(seen) < o.table_band_m; }
+};
+
+Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o,
+              const Table& table) {
   Score s;
+  const bool use_table = o.table_evidence && table.known();
   const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
@@ -98,6 +117,11 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
     const Eigen::Vector3f p = pose.t + rotation * f.model[i];
     if (!(p.z() > 0.05f)) {
       s.cost += kNeutralCost;
+      continue;
+    }
+    if (use_table && table.Into(p, o)) {  // in or under the table: not a pose it can have
+      s.cost += 2 * kTruncation;
+      ++s.contradicting;
       continue;
     }
     const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
@@ -118,6 +142,11 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       continue;
     }
     ++s.visible;
+    if (use_table && table.Bare(obs, o)) {
+      s.cost += 2 * kTruncation;
+      ++s.contradicting;
+      continue;
+    }
     const float d2 = (obs - p).squaredNorm();
     const float c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
     s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
@@ -167,7 +196,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
 
 }  // namespace
 
-TrackerPool::TrackerPool(TrackerOptions options) : options_(options), rng_state_(options.seed) {
+TrackerPool::TrackerPool(TrackerOptions options) : options_(options) {
   ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0, options_.particles,
                          options_.model_points);
 }
@@ -188,8 +217,9 @@ void TrackerPool::Revive(TrackId id, const Frame& frame, const std::vector<int>&
       std::none_of(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; }),
       "track is live", id.value());
   Filter f;
+  f.rng = options_.seed ^ (0xD1B54A32D192ED03ull * id.value());
   Eigen::Vector3f centroid;
-  LearnModel(f, frame, cluster_pixels, options_.model_points, rng_state_, &centroid);
+  LearnModel(f, frame, cluster_pixels, options_.model_points, f.rng, &centroid);
   f.state.id = id;
   f.state.model_generation = ++models_learnt_;
   f.state.position = centroid;
@@ -198,7 +228,7 @@ void TrackerPool::Revive(TrackId id, const Frame& frame, const std::vector<int>&
   f.particles.resize(options_.particles);
   f.log_weights.assign(options_.particles, 0.0f);
   for (Pose& p : f.particles) {
-    p.t = centroid + options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+    p.t = centroid + options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
     p.q = Eigen::Quaternionf::Identity();
   }
   filters_.push_back(std::move(f));
@@ -208,7 +238,7 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
   for (Filter& f : filters_) {
     if (f.state.id != id) continue;
     Eigen::Vector3f centroid;
-    LearnModel(f, frame, cluster_pixels, options_.model_points, rng_state_, &centroid);
+    LearnModel(f, frame, cluster_pixels, options_.model_points, f.rng, &centroid);
     // The new model is learnt as the object stands now: the particles keep
     // their spread about the estimate, re-expressed against it.
     const Eigen::Vector3f shift = centroid - f.state.position;
@@ -227,8 +257,10 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
   return false;
 }
 
-void TrackerPool::Update(const Frame& frame) {
+void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane) {
   if (!frame.organized()) return;
+  table_plane_ = table_plane;
+  const Table table{table_plane_};
   const int n = options_.particles;
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   for (Filter& f : filters_) {
@@ -242,7 +274,7 @@ void TrackerPool::Update(const Frame& frame) {
     f.state.held = false;
     if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
       const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
-      const Score here = ScoreAt(f, rest, frame, options_);
+      const Score here = ScoreAt(f, rest, frame, options_, table);
       if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting)) {
         f.state.held = true;
         f.state.position = rest.t;
@@ -260,7 +292,7 @@ void TrackerPool::Update(const Frame& frame) {
       f.state.still_frames = 0;  // it moves: track it
       f.still_sum.setZero();
     }
-    const Score at_prediction = ScoreAt(f, predicted, frame, options_);
+    const Score at_prediction = ScoreAt(f, predicted, frame, options_, table);
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
     if (visible_fraction < options_.min_visible_fraction) {
@@ -281,10 +313,10 @@ void TrackerPool::Update(const Frame& frame) {
     // walk; the rotation turns the model about its centroid.
     for (Pose& p : f.particles) {
       p.t += f.state.velocity +
-             options_.motion_sigma_m * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_), Gaussian(rng_state_));
+             options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
       if (rotation_sigma > 0)
-        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(rng_state_), Gaussian(rng_state_),
-                                                            Gaussian(rng_state_))) *
+        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng),
+                                                            Gaussian(f.rng))) *
                turn * p.q)
                   .normalized();
     }
@@ -294,7 +326,7 @@ void TrackerPool::Update(const Frame& frame) {
     float best = -std::numeric_limits<float>::infinity();
     int best_index = 0;
     for (int i = 0; i < n; ++i) {
-      f.log_weights[i] = -0.5f * ScoreAt(f, f.particles[i], frame, options_).cost / temperature;
+      f.log_weights[i] = -0.5f * ScoreAt(f, f.particles[i], frame, options_, table).cost / temperature;
       if (f.log_weights[i] > best) {
         best = f.log_weights[i];
         best_index = i;
@@ -319,7 +351,7 @@ void TrackerPool::Update(const Frame& frame) {
     // Systematic resampling.
     std::vector<Pose> resampled(n);
     const double step = total / n;
-    double target = Uniform(rng_state_) * step, cumulative = w[0];
+    double target = Uniform(f.rng) * step, cumulative = w[0];
     for (int i = 0, j = 0; i < n; ++i) {
       while (cumulative < target && j + 1 < n) cumulative += w[++j];
       resampled[i] = f.particles[j];
@@ -327,7 +359,7 @@ void TrackerPool::Update(const Frame& frame) {
     }
     f.particles.swap(resampled);
 
-    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, frame, options_);
+    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, frame, options_, table);
     RecordEvidence(f.state, at_estimate, model_size, options_);
     // Still: the estimate stays within still_radius_m of its mean since it
     // has been still (the filter's own jitter is a few millimetres a frame).
@@ -369,6 +401,8 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
+  const Table table{table_plane_};
+  const bool use_table = options_.table_evidence && table.known();
   pixels.reserve(it->model.size());
   const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
@@ -380,7 +414,8 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     const int pixel = v * frame.width + u;
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
-        (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2)
+        (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
+        !(use_table && table.Bare(obs, options_)))
       pixels.push_back(pixel);
   }
   return pixels;

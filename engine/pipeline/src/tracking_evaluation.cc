@@ -32,6 +32,15 @@ struct Followed {
   int lost = 0, relearnt_off = 0;
 };
 
+// Whether a track that re-learnt its model learnt it from the object: at
+// least half of what its model explains now (its footprint) is the object's.
+// A part of the object counts (the head of a spoon whose handle is in the
+// hand's cluster); the hand holding it, or another object, does not.
+bool LearntOn(const std::vector<int>& footprint, const Frame& f, int id) {
+  const auto on = std::count_if(footprint.begin(), footprint.end(), [&](int pixel) { return f.truth->labels[pixel] == id; });
+  return !footprint.empty() && 2 * static_cast<std::size_t>(on) >= footprint.size();
+}
+
 }  // namespace
 
 std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
@@ -91,7 +100,7 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
       }
       if (it->model_generation != o.generation) {
         // It re-learnt its model: from the object, or it has left it.
-        if (!visible || (it->position - *visible).norm() >= options.association_radius_m) {
+        if (!LearntOn(perceiver.Footprint(it->id, f), f, id)) {
           ++o.relearnt_off;
           ++o.lost;
           continue;

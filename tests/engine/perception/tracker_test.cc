@@ -190,6 +190,32 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
   EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
 }
 
+// A thin object the colour of the table (a wooden spoon on a wooden table),
+// lifted away: its model still fits the bare table under it within the
+// depth noise, and only knowing the table says it is gone. Here the grey
+// wall at 1.2 m is the table (its height n·p + d with n towards the camera).
+TEST(TrackerPoolTest, TheBareTableWhereAThinObjectLayIsNotIt) {
+  const Eigen::Vector4f table(0.0f, 0.0f, -1.0f, 1.2f);
+  auto run = [&](const Eigen::Vector4f& plane) {
+    TrackerOptions options;
+    options.lost_after_frames = 10;
+    TrackerPool pool(options);
+    const Patch spoon{{0.0f, 0.0f}, 0.04f, 1.188f, Rgb8{120, 120, 120}};  // 1.2 cm above it
+    Frame first = Render({spoon});
+    pool.Seed(first, PixelsAt(first, 1.188f));
+    for (int i = 0; i < 10; ++i) pool.Update(Render({spoon}), plane);
+    EXPECT_GT(pool.tracks()[0].support, 0.9f);
+    std::vector<TrackId> lost;
+    for (int i = 0; i < 12 && lost.empty(); ++i) {
+      pool.Update(Render({}), plane);
+      lost = pool.DropLost();
+    }
+    return lost.size();
+  };
+  EXPECT_EQ(run(table), 1u) << "lifted off the table, its track is lost";
+  EXPECT_EQ(run(Eigen::Vector4f::Zero()), 0u) << "without the table, the bare table keeps it";
+}
+
 // An object taken away is lost after lost_after_frames unsupported frames.
 TEST(TrackerPoolTest, LosesARemovedObject) {
   TrackerOptions options;

@@ -132,9 +132,9 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
 // daemon, with the built-in classifier (trained here on a small simulated
 // set): a track that loses its object is found again by category.
 // `anchord evaluate tracking` runs the same over several seeds.
-std::shared_ptr<const perception::Classifier> SmallBuiltinClassifier() {
+std::shared_ptr<const perception::Classifier> BuiltinClassifier(int scenarios) {
   pipeline::ClassifierDataOptions options;
-  options.scenarios = 15;
+  options.scenarios = scenarios;
   Result<pipeline::ClassifierData> data = pipeline::SimulatedClassifierData(options);
   EXPECT_TRUE(data.ok()) << data.status();
   if (!data.ok()) return nullptr;
@@ -148,10 +148,10 @@ std::shared_ptr<const perception::Classifier> SmallBuiltinClassifier() {
 // category is in `kept` (each on its own: a well-tracked bowl must not hide a
 // lost spoon); the others are only required to have been tracked.
 void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>& seeds,
-                  const std::set<std::string>& kept) {
+                  const std::set<std::string>& kept, int classifier_scenarios) {
   pipeline::TrackingEvaluationOptions options;
   options.scenario = scenario;
-  options.classifier = SmallBuiltinClassifier();
+  options.classifier = BuiltinClassifier(classifier_scenarios);
   ASSERT_NE(options.classifier, nullptr);
   for (std::uint64_t seed : seeds) {
     options.seed = seed;
@@ -174,22 +174,29 @@ void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>&
 const std::vector<std::uint64_t> kContactSeeds = {1, 2, 3};
 
 // The lemon keeps its track while the knife cuts it, where segmentation
-// merges it with the knife and the hand (issue 4, 2026-12-15: 10 of 10 over
-// seeds 1-10, `anchord evaluate tracking`).
-TEST(PerceptionSimTest, KeepsTheLemonWhileTheKnifeCutsIt) { TrackThrough("slice", kContactSeeds, {"lemon"}); }
+// merges it with the knife and the hand (issue 4, 2026-12-15, `anchord
+// evaluate tracking --scenarios 20`: 19 of 20 lemons over seeds 1-20).
+TEST(PerceptionSimTest, KeepsTheLemonWhileTheKnifeCutsIt) { TrackThrough("slice", kContactSeeds, {"lemon"}, 15); }
 
-// KNOWN FAILING (issue 4, 2026-12-15), README.md, Known gaps:
-// - the bowl, 6 of 10 kept (seeds 1-10; seed 2 here): the rule that finds a
-//   lost object again by category re-learns the bowl's track from a
-//   fragment of it, cut off by the spoon and the hand, 5-7 cm off;
-// - the tool the hand carries, 2 of 20: mostly covered by the hand (a sixth
-//   of the knife shows), its filter only predicts while the hand carries it
-//   away, and when the tool shows again the hand's cluster takes it.
+// KNOWN FAILING (issue 4, 2026-12-15), README.md, Known gaps; these take the
+// daemon's classifier (trained on ClassifierDataOptions' 40 scenarios: with
+// one trained on 15, seed 2's hand is read as a soup bowl):
+// - the bowl, 19 of 20 kept over seeds 1-20; seed 2 here loses it for one
+//   frame, its track re-learnt (not held: the spoon in it contradicts the
+//   hold) from a cluster less than half of which was the bowl;
+// - the tool the hand carries, 10 of 20 spoons and 1 of 20 knives kept.
+//   Mostly covered by the hand, its filter only predicts while the hand
+//   lifts it away (the lifted tool hides where it lay), and the tool that
+//   shows again in the hand is lost in the hand's cluster.
 TEST(PerceptionSimTest, DISABLED_KeepsTheBowlWhileTheSpoonStirsInIt) {
-  TrackThrough("stir", kContactSeeds, {"soup_bowl"});
+  TrackThrough("stir", kContactSeeds, {"soup_bowl"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
-TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) { TrackThrough("stir", kContactSeeds, {"wooden_spoon"}); }
-TEST(PerceptionSimTest, DISABLED_KeepsTheKnifeInTheHand) { TrackThrough("slice", kContactSeeds, {"knife"}); }
+TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
+  TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
+}
+TEST(PerceptionSimTest, DISABLED_KeepsTheKnifeInTheHand) {
+  TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
+}
 
 }  // namespace
 }  // namespace anchoring

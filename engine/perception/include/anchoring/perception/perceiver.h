@@ -36,7 +36,8 @@
 //    else a new object, which seeds a track;
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
-//    still close to the model's (not the object plus a grasping hand);
+//    still close to the model's (not the object plus a grasping hand) and
+//    the track is not held (a still object's cluster may be a part of it);
 //  - tracks in a cluster that several claim (objects in contact) keep their
 //    filter's position and their last box and categories.
 #ifndef ANCHORING_PERCEPTION_PERCEIVER_H_
@@ -93,6 +94,8 @@ class Perceiver {
 
   const PerceptionTimes& last_times() const { return times_; }
   std::vector<TrackState> tracks() const { return pool_.tracks(); }
+  /// What the track's model explains of `frame` (TrackerPool::Footprint).
+  std::vector<int> Footprint(TrackId id, const Frame& frame) const { return pool_.Footprint(id, frame); }
 
  private:
   struct TrackMemory;

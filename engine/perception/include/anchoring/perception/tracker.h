@@ -60,7 +60,15 @@ struct TrackerOptions {
   int still_frames_to_hold = 8;        // frames the estimate stayed within still_radius_m of its mean before it is held there
   float still_radius_m = 0.01f;
   float hold_max_contradiction = 0.3f; // held while at most this fraction of its unoccluded points contradict it
-  std::uint64_t seed = 1;
+  // Given the table (Update's plane): a model point lower than
+  // table_min_height_m above it is in the table (each was learnt above the
+  // segmenter's 7 mm cut), and an observation within table_band_m of it is
+  // the bare table; both are evidence against the pose, however near in
+  // depth (a thin object lifted off the table leaves a table its model fits).
+  bool table_evidence = true;
+  float table_min_height_m = 0.007f;
+  float table_band_m = 0.005f;
+  std::uint64_t seed = 1;               // with a track's id, seeds its random stream
 };
 
 struct TrackState {
@@ -102,7 +110,10 @@ class TrackerPool {
   bool Refresh(TrackId id, const Frame& frame, const std::vector<int>& cluster_pixels);
 
   /// Predicts, weighs and resamples every track on a new organized frame.
-  void Update(const Frame& frame);
+  /// `table_plane` is the supporting plane (Segmenter's Plane: n·p + d is the
+  /// height above it), or zero when there is none. Footprint() uses the last
+  /// one given.
+  void Update(const Frame& frame, const Eigen::Vector4f& table_plane = Eigen::Vector4f::Zero());
 
   /// Removes the tracks unsupported for lost_after_frames frames, or occluded
   /// for lost_after_occluded_frames frames in a row; returns their ids. (An
@@ -117,7 +128,7 @@ class TrackerPool {
   /// estimate, agrees with `frame`: model points that project into the image
   /// onto an observed point within footprint_distance_m of them and within
   /// 2 color_sigma of their colour (occluded
-  /// and missing ones are left out). Empty when no track has that id. What
+  /// and missing ones are left out, and so is the bare table). Empty when no track has that id. What
   /// the track explains of a segmented frame (the Perceiver's association).
   std::vector<int> Footprint(TrackId id, const Frame& frame) const;
 
@@ -131,7 +142,7 @@ class TrackerPool {
   TrackerOptions options_;
   std::uint32_t next_id_ = 1;
   std::uint64_t models_learnt_ = 0;
-  std::uint64_t rng_state_;
+  Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
   std::vector<Filter> filters_;
 };
 

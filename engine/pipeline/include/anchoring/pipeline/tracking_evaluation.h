@@ -10,9 +10,12 @@
 // at each refresh), not the 3D centroid. The error is the track's position
 // against where that point truly is now, moved and turned with the object
 // since (its drift; segmentation's own error is scored elsewhere). A track
-// that re-learns its model association_radius_m or more from the object's
-// visible centroid has left it: each frame from then until it re-learns on
-// the object again counts as lost, as do frames after the track ended.
+// that re-learns its model from something that is not mostly the object (less
+// than half of its footprint then lies on the object's true pixels: the hand,
+// another object) has left it: each frame from then until it re-learns on
+// the object again counts as lost, as do frames after the track ended. (One
+// that re-learns from a part of the object, the head of a spoon whose handle
+// is in the hand's cluster, has not: it follows that part's point from then.)
 //
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes

@@ -91,18 +91,27 @@ constexpr float kNeutralCost = 2.0f;    // an occluded or unknown point: no evid
 // evidence that the object is not there, however near in depth: a spoon
 // lifted off a wooden table leaves wood 1.4 cm under its model, a match in
 // depth and colour.
-struct Table {
-  Eigen::Vector4f plane = Eigen::Vector4f::Zero();  // n·p + d = height above it; zero: none
-  bool known() const { return plane.head<3>().squaredNorm() > 0; }
-  float Height(const Eigen::Vector3f& p) const { return plane.head<3>().dot(p) + plane.w(); }
-  bool Into(const Eigen::Vector3f& model, const TrackerOptions& o) const { return Height(model) < o.table_min_height_m; }
-  bool Bare(const Eigen::Vector3f& seen, const TrackerOptions& o) const { return Height(seen) < o.table_band_m; }
+class Table {
+ public:
+  // `plane`: n·p + d is the height above it; zero when there is none.
+  Table(const Eigen::Vector4f& plane, const TrackerOptions& o)
+      : plane_(plane),
+        known_(o.table_evidence && plane.head<3>().squaredNorm() > 0),
+        min_height_(o.table_min_height_m),
+        band_(o.table_band_m) {}
+  bool Into(const Eigen::Vector3f& model) const { return known_ && Height(model) < min_height_; }
+  bool Bare(const Eigen::Vector3f& seen) const { return known_ && Height(seen) < band_; }
+
+ private:
+  float Height(const Eigen::Vector3f& p) const { return plane_.head<3>().dot(p) + plane_.w(); }
+  Eigen::Vector4f plane_;
+  bool known_;
+  float min_height_, band_;
 };
 
 Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o,
               const Table& table) {
   Score s;
-  const bool use_table = o.table_evidence && table.known();
   const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
@@ -119,7 +128,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       s.cost += kNeutralCost;
       continue;
     }
-    if (use_table && table.Into(p, o)) {  // in or under the table: not a pose it can have
+    if (table.Into(p)) {  // in or under the table: not a pose it can have
       s.cost += 2 * kTruncation;
       ++s.contradicting;
       continue;
@@ -142,7 +151,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       continue;
     }
     ++s.visible;
-    if (use_table && table.Bare(obs, o)) {
+    if (table.Bare(obs)) {
       s.cost += 2 * kTruncation;
       ++s.contradicting;
       continue;
@@ -260,7 +269,7 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
 void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane) {
   if (!frame.organized()) return;
   table_plane_ = table_plane;
-  const Table table{table_plane_};
+  const Table table(table_plane_, options_);
   const int n = options_.particles;
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   for (Filter& f : filters_) {
@@ -401,8 +410,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
-  const Table table{table_plane_};
-  const bool use_table = options_.table_evidence && table.known();
+  const Table table(table_plane_, options_);
   pixels.reserve(it->model.size());
   const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
@@ -415,7 +423,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
         (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
-        !(use_table && table.Bare(obs, options_)))
+        !table.Bare(obs))
       pixels.push_back(pixel);
   }
   return pixels;

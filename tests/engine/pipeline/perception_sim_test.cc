@@ -129,8 +129,8 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
 // The tracker through contact (pipeline::EvaluateTracking, which says how it
 // scores): an object is kept by the track that first lay on it when that
 // track is never lost and drifts <= 1.5 cm (median). The Perceiver runs as in the
-// daemon, with the built-in classifier (trained here on a small simulated
-// set): a track that loses its object is found again by category.
+// daemon, with the built-in classifier (trained here on simulated
+// scenarios, as many as each test says): a track that loses its object is found again by category.
 // `anchord evaluate tracking` runs the same over several seeds.
 std::shared_ptr<const perception::Classifier> BuiltinClassifier(int scenarios) {
   pipeline::ClassifierDataOptions options;
@@ -182,8 +182,8 @@ TEST(PerceptionSimTest, KeepsTheLemonWhileTheKnifeCutsIt) { TrackThrough("slice"
 // daemon's classifier (trained on ClassifierDataOptions' 40 scenarios: with
 // one trained on 15, seed 2's hand is read as a soup bowl):
 // - the bowl, 19 of 20 kept over seeds 1-20; seed 2 here loses it for one
-//   frame, its track re-learnt (not held: the spoon in it contradicts the
-//   hold) from a cluster less than half of which was the bowl;
+//   frame, its track re-learnt (not held at that moment) from a cluster less
+//   than half of which was the bowl;
 // - the tool the hand carries, 10 of 20 spoons and 1 of 20 knives kept.
 //   Mostly covered by the hand, its filter only predicts while the hand
 //   lifts it away (the lifted tool hides where it lay), and the tool that

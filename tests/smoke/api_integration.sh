@@ -41,7 +41,13 @@ api health.sh | jq -e '.action_model == "none" and .source_state == "running"' >
 
 # The sim plays stir (seed 1), then pour (seed 1), then the next round, back
 # to back from the first frame, whose stamp is the first acquire's.
-t0=$(api events.sh "kind=acquire&limit=1" | jq '.events[0].t')
+# The history writes events behind the live anchor space: wait for the first.
+for _ in $(seq 100); do
+  t0=$(api events.sh "kind=acquire&limit=1" | jq '.events[0].t') || fail "events failed"
+  [ "$t0" != null ] && break
+  sleep 0.1
+done
+[ "$t0" != null ] || fail "no acquire event in the history 10 s after the anchors"
 stir=$("$ANCHORD" simulate --scenario stir --seed 1 --truth-only)
 pour=$("$ANCHORD" simulate --scenario pour --seed 1 --truth-only)
 stir_end=$(jq -n --argjson t0 "$t0" --argjson s "$stir" '$t0 + $s.duration')
@@ -93,17 +99,25 @@ step "ask which anchor is being stirred, in a later round's stir"
 # model took over (rounds are seeds 2, 3, ...), so that the live pair is the
 # spoon's and not a pour the two-episode model might misread (under load the
 # job can end in any part of a round).
-# The model has two episodes to learn from, so it may misread one round: ask
-# in up to two stir rounds, and fail when neither names the stir's objects
+# The model has two episodes to learn from, so it may misread one round, and
+# perception may misread one too (in stir seed 2 the spoon in the bowl is
+# anchored as a second soup bowl, so no anchor of the pair affords stirring):
+# ask in up to two stir rounds, and fail when neither names the stir's objects
 # (the bowl or the spoon, or as the pair's partner; recognition may pair the
-# moved bowl with a cup beside it).
+# moved bowl with a cup beside it) with, given the ConceptNet extract, an
+# anchor whose evidence carries edges that it affords stirring.
 stirred() {
   jq -e '.action == "stir" and ((.category == "soup_bowl" or .category == "wooden_spoon") or
-         (.with | test("^(soup-bowl|wooden-spoon)-[0-9]+$")))' <<<"$1" >/dev/null
+         (.with | test("^(soup-bowl|wooden-spoon)-[0-9]+$")))' <<<"$1" >/dev/null || return 1
+  [ -n "$kb" ] || return 0
+  q=$(api query.sh stir) || fail "query: $q"
+  jq -e '[.anchors[] | .evidence.affordance // empty | select(.affords and (.edges | length) > 0)] | length > 0' <<<"$q" \
+    >/dev/null || { echo "round $seed: no ConceptNet evidence in the stir answer: $q"; return 1; }
 }
 start=$round_end
 asked=0
 answer=""
+good=no
 for seed in 2 3 4 5; do
   s_truth=$("$ANCHORD" simulate --scenario stir --seed $seed --truth-only)
   p_truth=$("$ANCHORD" simulate --scenario pour --seed $seed --truth-only)
@@ -118,16 +132,11 @@ for seed in 2 3 4 5; do
   done
   answer=$("$PLANNER" --port "$PORT" --timeout-s 20) || answer="none: $answer"
   echo "round $seed: $answer"
-  stirred "$answer" && break
+  if stirred "$answer"; then good=yes; break; fi
   asked=$((asked + 1))
   [ "$asked" -lt 2 ] || break
 done
-stirred "$answer" || fail "stirred: $answer ($(api actions.sh | jq -c '.live'))"
-if [ -n "$kb" ]; then
-  q=$(api query.sh stir) || fail "query: $q"
-  jq -e '[.anchors[] | .evidence.affordance // empty | select(.affords and (.edges | length) > 0)] | length > 0' <<<"$q" \
-    >/dev/null || fail "no ConceptNet evidence in the stir answer: $q"
-fi
+[ "$good" = yes ] || fail "stirred: $answer ($(api actions.sh | jq -c '.live'))"
 api ask.sh "what is the person doing?" | jq -e '.kind == "doing"' >/dev/null || fail "doing: $(api ask.sh 'what is the person doing?')"
 out=$(api ask.sh "colourless green ideas?" 2>&1)
 [ $? -eq 22 ] && jq -e '.error.code == 422 and .error.details.field == "question"' <<<"$out" >/dev/null || fail "ask: $out"

@@ -100,8 +100,9 @@ step "ask which anchor is being stirred, in a later round's stir"
 # spoon's and not a pour the two-episode model might misread (under load the
 # job can end in any part of a round).
 # The model has two episodes to learn from, so it may misread one round, and
-# perception may misread one too (in stir seed 2 the spoon in the bowl is
-# anchored as a second soup bowl, so no anchor of the pair affords stirring):
+# perception may misread one too (stir seed 2's white sleeve was anchored as
+# two soup bowls, the pair recognised as stirring, until the classifier knew
+# how high a cluster floats; then no anchor of the pair affords stirring):
 # ask in up to two stir rounds, and fail when neither names the stir's objects
 # (the bowl or the spoon, or as the pair's partner; recognition may pair the
 # moved bowl with a cup beside it) with, given the ConceptNet extract, an

@@ -53,6 +53,7 @@ expect_exit 2 "--actions: unknown scenario 'juggle'" evaluate tracking --actions
 expect_exit 2 "--scenarios must be in [1, 1000] for tracking" evaluate tracking --scenarios 0
 expect_exit 2 "--models: 'svm'" evaluate complexity --data "$dir/tiny.json" --models svm
 expect_exit 2 "real-actions needs --take" evaluate real-actions --model-files "$dir/m.json"
+expect_exit 2 "--scenarios must be in [1, 10000]" evaluate classifier --scenarios 0
 expect_exit 2 "--actions '$dir/none.json' is not builtin, none or a model file" serve --actions "$dir/none.json"
 
 out=$("$ANCHORD" train --data "$dir/tiny.json" --model lstm --hidden 8 --max-epochs 3 --out "$dir/m.json" --json 2>/dev/null) ||
@@ -68,6 +69,17 @@ out=$("$ANCHORD" evaluate complexity --data "$dir/tiny.json" --models lstm --max
 jq -e '[.points[] | select(.model == "lstm" and .parameter == "hidden") | .value] == [10, 25, 50, 75, 100]' <<<"$out" \
   >/dev/null || fail "evaluate complexity printed $out"
 echo "ok: evaluate complexity gave the LSTM's five sizes"
+
+# The built-in classifier (trained into this folder first) on two scenarios
+# it was not trained on: every cluster is counted once, under its true category.
+out=$(ANCHORD_DATA_DIR="$dir/data" "$ANCHORD" evaluate classifier --scenarios 2 --json 2>/dev/null) ||
+  fail "evaluate classifier failed: $out"
+jq -e '.clusters > 0 and .clusters == ([.categories[].clusters] | add) and (.accuracy >= 0 and .accuracy <= 1) and
+       ([.categories[].category] | index("hand") != null) and
+       all(.categories[]; .clusters - (.recall * .clusters | round) == ([.read_as[]] | add // 0))' <<<"$out" >/dev/null ||
+  fail "evaluate classifier printed $out"
+[ -f "$dir/data/models/builtin_classifier-v2.json" ] || fail "evaluate classifier did not cache the classifier"
+echo "ok: evaluate classifier scored $(jq .clusters <<<"$out") clusters"
 
 take=$DATA/trajectories/bimacs_zed/zed_derived_data/subject_2/task_1_k_cooking/take_0/3d_objects
 truth=$DATA/trajectories/bimacs_zed/zed_data_ground_truth/subject_2/task_1_k_cooking/take_0.json

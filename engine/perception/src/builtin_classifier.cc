@@ -10,10 +10,15 @@
 
 namespace anchoring::perception {
 
+namespace {
+constexpr int kShapeFeatures = 7;  // BuiltinFeatures' before the colour histogram's bins
+}  // namespace
+
 std::vector<float> BuiltinFeatures(const Percept& percept, const std::vector<float>& color_histogram) {
   const Eigen::Vector3f e = percept.box.extents.cwiseMax(1e-3f);
   const float height = e.z(), wide = std::max(e.x(), e.y()), narrow = std::min(e.x(), e.y());
-  std::vector<float> f = {height, wide, narrow, std::log(e.x() * e.y() * e.z()), height / wide, narrow / wide};
+  std::vector<float> f = {height, wide, narrow, std::log(e.x() * e.y() * e.z()), height / wide, narrow / wide,
+                          percept.box.bottom};
   f.insert(f.end(), color_histogram.begin(), color_histogram.end());
   return f;
 }
@@ -216,7 +221,7 @@ Result<std::vector<CategoryScore>> BuiltinClassifier::Classify(const ClassifierI
   const std::vector<float> f = BuiltinFeatures(*input.percept, *input.color_histogram);
   if (static_cast<Eigen::Index>(f.size()) != model_.mean.size())
     return InvalidArgumentError("the colour histogram has " + std::to_string(input.color_histogram->size()) +
-                                " bins; the model was trained with " + std::to_string(model_.mean.size() - 6));
+                                " bins; the model was trained with " + std::to_string(model_.mean.size() - kShapeFeatures));
   const Eigen::VectorXf p = PredictBuiltin(model_, f);
   std::vector<int> order(p.size());
   std::iota(order.begin(), order.end(), 0);

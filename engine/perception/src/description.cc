@@ -128,6 +128,7 @@ Percept DescribeCluster(const Frame& frame, const std::vector<int>& cluster, con
   const float bottom = h_min <= kRestingOnTableM ? 0.0f : h_min;
   percept.box.extents = Eigen::Vector3f(std::max(len_a, len_b), std::min(len_a, len_b), h_max - bottom);
   percept.box.yaw = yaw;
+  percept.box.bottom = bottom;
   percept.box.center = table.origin + rect.center.x * table.x_axis + rect.center.y * table.y_axis +
                        0.5f * (bottom + h_max) * table.normal;
   percept.image_box = ProjectBox(percept.box, table, frame);

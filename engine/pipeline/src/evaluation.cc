@@ -140,6 +140,7 @@ void IdentityScores::Add(const IdentityScores& o) {
   anchors += o.anchors;
   false_anchors += o.false_anchors;
   hand_anchors += o.hand_anchors;
+  hand_named_objects += o.hand_named_objects;
 }
 
 // The definitions, in the order they are computed per frame t:
@@ -235,6 +236,7 @@ IdentityScores ScoreIdentities(const std::vector<EvaluationFrame>& frames, const
       });
       if (h.named_occluder || (h.on_occluder && !near_object)) {
         ++a.hand_frames;
+        a.hand_named_object_frames += !h.named_occluder;
         ++scores.hand_observations;
         continue;
       }
@@ -360,7 +362,9 @@ IdentityScores ScoreIdentities(const std::vector<EvaluationFrame>& frames, const
   for (AnchorIdentity& a : anchors) {
     a.hand_anchor = 2 * a.hand_frames > a.frames;
     a.false_anchor = !a.hand_anchor && a.matched_frames == 0;
+    a.hand_named_object = a.hand_anchor && 2 * a.hand_named_object_frames > a.frames;
     scores.hand_anchors += a.hand_anchor;
+    scores.hand_named_objects += a.hand_named_object;
     scores.false_anchors += a.false_anchor;
   }
   return scores;

@@ -118,7 +118,7 @@ std::string DefaultDataDir() {
 }
 
 std::filesystem::path BuiltinClassifierPath(const std::string& data_dir) {
-  return std::filesystem::path(data_dir) / "models" / "builtin_classifier-v1.json";
+  return std::filesystem::path(data_dir) / "models" / "builtin_classifier-v2.json";
 }
 
 std::filesystem::path BuiltinActionModelPath(const std::string& data_dir) {

@@ -18,12 +18,18 @@
 //              object of interest keeps it (pipeline::EvaluateTracking: median
 //              and max drift, frames lost). Prints a Markdown table, or with
 //              --json one object with a "runs" array.
-// A thin edge over pipeline::EvaluateAnchoring and pipeline::EvaluateTracking.
+//   classifier (issue 4) the built-in classifier on clusters the segmenter
+//              cuts from N scenarios it was not trained on (10 frames each,
+//              seeds from --seed on), labelled by the truth: accuracy, and per
+//              true category the recall and what the errors were read as.
+// A thin edge over pipeline::EvaluateAnchoring, pipeline::EvaluateTracking
+// and pipeline::SimulatedClassifierData.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -33,6 +39,7 @@
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/evaluation.h"
+#include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/pipeline/tracking_evaluation.h"
 #include "anchoring/sim/scenario.h"
 #include "commands.h"
@@ -57,6 +64,7 @@ Json ScoresJson(const pipeline::IdentityScores& s) {
               {"fragmentations", s.fragmentations},
               {"false_anchors", s.false_anchors},
               {"hand_anchors", s.hand_anchors},
+              {"hand_named_objects", s.hand_named_objects},
               {"category_accuracy", Round(s.category_accuracy(), 1e4)},
               {"mota", Round(s.mota(), 1e4)},
               {"motp_m", Round(s.motp_m(), 1e5)},
@@ -113,7 +121,8 @@ Json ScenarioJson(const pipeline::ScenarioEvaluation& e) {
                            {"matched_objects", matched},
                            {"surface_frames", surface},
                            {"false_anchor", a.false_anchor},
-                           {"hand_anchor", a.hand_anchor}});
+                           {"hand_anchor", a.hand_anchor},
+                           {"hand_named_object", a.hand_named_object}});
   }
   j["objects"] = objects;
   j["anchors_detail"] = anchors;
@@ -160,6 +169,20 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
 
 // --classifier: builtin (cached in DATA_DIR/models, trained at first use) or
 // none (null). Returns the exit code when it cannot, having said why.
+// --scenarios, in [1, max] (`for` names the evaluation when it has its own
+// bound), and --seed; the usage error's exit code when either is bad.
+std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const std::string& for_what, int* scenarios,
+                                    std::uint64_t* seed) {
+  *scenarios = vm["scenarios"].as<int>();
+  if (*scenarios < 1 || *scenarios > max)
+    return UsageError("evaluate", "--scenarios must be in [1, " + std::to_string(max) + "]" + for_what + ", not " +
+                                      std::to_string(*scenarios));
+  Result<std::uint64_t> parsed = ParseSeed(vm["seed"].as<std::string>());
+  if (!parsed.ok()) return UsageError("evaluate", parsed.status().message());
+  *seed = *parsed;
+  return std::nullopt;
+}
+
 std::optional<int> ClassifierFromFlag(const std::string& flag, const perception::SegmenterOptions& segmenter,
                                       std::shared_ptr<const perception::Classifier>* out) {
   if (flag == "none") return std::nullopt;
@@ -175,11 +198,9 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
 }
 
 int RunTrackingEvaluation(const po::variables_map& vm) {
-  const int seeds = vm["scenarios"].as<int>();
-  if (seeds < 1 || seeds > 1000)
-    return UsageError("evaluate", "--scenarios must be in [1, 1000] for tracking, not " + std::to_string(seeds));
-  Result<std::uint64_t> first_seed = ParseSeed(vm["seed"].as<std::string>());
-  if (!first_seed.ok()) return UsageError("evaluate", first_seed.status().message());
+  int seeds = 0;
+  std::uint64_t first_seed = 0;
+  if (const std::optional<int> bad = ScenariosAndSeed(vm, 1000, " for tracking", &seeds, &first_seed)) return *bad;
   std::vector<std::string> actions;
   std::stringstream list(vm["actions"].as<std::string>());
   for (std::string a; std::getline(list, a, ',');) {
@@ -201,7 +222,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   for (const std::string& action : actions)
     for (int i = 0; i < seeds; ++i) {
       options.scenario = action;
-      options.seed = *first_seed + static_cast<std::uint64_t>(i);
+      options.seed = first_seed + static_cast<std::uint64_t>(i);
       std::cerr << "tracking: " << action << " seed " << options.seed << " ..." << std::endl;
       const Result<pipeline::TrackingEvaluation> e = pipeline::EvaluateTracking(options);
       if (!e.ok()) {
@@ -231,7 +252,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
       runs.push_back(run);
     }
   if (vm.count("json")) {
-    std::cout << Json{{"evaluate", "tracking"}, {"first_seed", *first_seed}, {"seeds", seeds},
+    std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
                       {"classifier", classifier}, {"objects", objects}, {"kept", kept}, {"runs", runs}}
                      .dump()
               << "\n";
@@ -242,13 +263,99 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   return kExitOk;
 }
 
+// evaluate classifier: the built-in classifier (cached, as serve and the
+// other evaluations use it) on clusters the real segmentation cuts out of
+// scenarios it was not trained on (training uses seeds 1000 on), labelled by
+// the truth as pipeline::SimulatedClassifierData labels its training set.
+// Per true category: clusters, recall, and what the errors were read as. The
+// hand and arm count as one category, "hand": an arm read as an object is
+// anchored as one.
+int RunClassifierEvaluation(const po::variables_map& vm) {
+  pipeline::ClassifierDataOptions data_options;
+  if (const std::optional<int> bad =
+          ScenariosAndSeed(vm, 10000, "", &data_options.scenarios, &data_options.first_seed))
+    return *bad;
+  const std::uint64_t seed = data_options.first_seed;
+  data_options.frames_per_scenario = 10;
+  const pipeline::ClassifierDataOptions trained;  // what LoadOrTrainBuiltinClassifier trains on
+  if (seed < trained.first_seed + trained.scenarios && seed + data_options.scenarios > trained.first_seed)
+    std::cerr << "anchord evaluate: note: seeds " << trained.first_seed << "-" << trained.first_seed + trained.scenarios - 1
+              << " are the classifier's training scenarios" << std::endl;
+  Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =
+      pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(DefaultDataDir()), data_options.segmenter);
+  if (!classifier.ok()) {
+    std::cerr << "anchord evaluate: " << classifier.status().message() << "\n";
+    return kExitFailure;
+  }
+  const perception::BuiltinModel& model = (*classifier)->model();
+  std::cerr << "classifier: " << data_options.scenarios << " scenarios from seed " << seed << " ..." << std::endl;
+  const Result<pipeline::ClassifierData> data = pipeline::SimulatedClassifierData(data_options);
+  if (!data.ok()) {
+    std::cerr << "anchord evaluate: " << data.status().message() << "\n";
+    return kExitFailure;
+  }
+  struct Row {
+    int clusters = 0, right = 0, confident_wrong = 0;
+    std::map<std::string, int> read_as;  // the errors
+  };
+  std::map<std::string, Row> rows;
+  int right = 0;
+  for (const perception::BuiltinTrainingSample& sample : data->samples) {
+    const Eigen::VectorXf p = perception::PredictBuiltin(model, sample.features);
+    Eigen::Index best;
+    const float top = p.maxCoeff(&best);
+    const std::string& truth = data->categories[sample.label];
+    const std::string& read = model.categories[best];
+    Row& row = rows[truth];
+    ++row.clusters;
+    if (read == truth) {
+      ++row.right;
+      ++right;
+    } else {
+      ++row.read_as[read];
+      row.confident_wrong += top >= 0.8f;
+    }
+  }
+  const int n = static_cast<int>(data->samples.size());
+  Json categories = Json::array();
+  std::ostringstream table;
+  table << "| category | clusters | recall | wrong with p >= 0.8 | read as |\n|---|---|---|---|---|\n";
+  for (const auto& [name, row] : rows) {
+    Json read_as = Json::object();
+    std::string errors;
+    for (const auto& [other, count] : row.read_as) {
+      read_as[other] = count;
+      errors += (errors.empty() ? "" : ", ") + other + " " + std::to_string(count);
+    }
+    const double recall = row.clusters ? static_cast<double>(row.right) / row.clusters : 0.0;
+    categories.push_back({{"category", name},
+                          {"clusters", row.clusters},
+                          {"recall", Round(recall, 1e4)},
+                          {"confident_wrong", row.confident_wrong},
+                          {"read_as", read_as}});
+    table << "| " << name << " | " << row.clusters << " | " << Fixed(recall, 3) << " | " << row.confident_wrong
+          << " | " << errors << " |\n";
+  }
+  const double accuracy = n ? static_cast<double>(right) / n : 0.0;
+  if (vm.count("json")) {
+    std::cout << Json{{"evaluate", "classifier"}, {"first_seed", seed}, {"scenarios", data_options.scenarios},
+                      {"frames_per_scenario", data_options.frames_per_scenario}, {"clusters", n},
+                      {"accuracy", Round(accuracy, 1e4)}, {"categories", categories}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << table.str() << "\nAccuracy: " << Fixed(accuracy, 3) << " on " << n << " clusters.\n";
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 po::options_description EvaluateFlags() {
   po::options_description d;
   d.add_options()
-      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, tracking, learning, complexity (Figure 7), real-actions "
-       "or online-actions")
+      ("what", po::value<std::string>(), "what to evaluate (the first argument): anchoring, tracking, classifier, learning, complexity (Figure 7), "
+       "real-actions or online-actions")
       ("scenarios", po::value<int>()->default_value(20),
        "scenarios to run, cycling pour, stir, put, grate, slice; tracking: seeds per action")
       ("actions", po::value<std::string>()->default_value("stir,slice"), "tracking: scenarios, comma-separated")
@@ -288,16 +395,13 @@ int RunEvaluate(const po::variables_map& vm) {
   if (what == "complexity") return RunComplexityEvaluation(vm);
   if (what == "online-actions") return RunOnlineActionsEvaluation(vm);
   if (what == "tracking") return RunTrackingEvaluation(vm);
+  if (what == "classifier") return RunClassifierEvaluation(vm);
   if (what != "anchoring")
     return UsageError("evaluate", "unknown evaluation '" + what +
-                                      "'; use anchoring, tracking, learning, complexity, real-actions or online-actions");
+                                      "'; use anchoring, tracking, classifier, learning, complexity, real-actions or online-actions");
   pipeline::AnchoringEvaluationOptions options;
-  options.scenarios = vm["scenarios"].as<int>();
-  if (options.scenarios < 1 || options.scenarios > 10000)
-    return UsageError("evaluate", "--scenarios must be in [1, 10000], not " + std::to_string(options.scenarios));
-  Result<std::uint64_t> seed = ParseSeed(vm["seed"].as<std::string>());
-  if (!seed.ok()) return UsageError("evaluate", seed.status().message());
-  options.first_seed = *seed;
+  if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &options.scenarios, &options.first_seed))
+    return *bad;
   options.max_frames = vm["max-frames"].as<int>();
   if (options.max_frames < 0)
     return UsageError("evaluate", "--max-frames must be 0 or more, not " + std::to_string(options.max_frames));

@@ -46,6 +46,34 @@ TEST(BuiltinClassifierTest, LearnsSeparableCategories) {
   EXPECT_GT(right, 0.95 * test.size());
 }
 
+// Two categories of the same size and colour that differ only in how high
+// they float over the table: a skin-coloured bare forearm's fragment, 30 cm
+// up, and a wooden spoon of its size lying on the table or carried low. The
+// bottom's height is a feature, so they are told apart.
+TEST(BuiltinClassifierTest, TellsApartByTheHeightOverTheTable) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  auto sample = [&](int c) {
+    Percept p;
+    p.box.extents = Eigen::Vector3f(0.25f, 0.05f, 0.05f) + Eigen::Vector3f(noise(rng), noise(rng), noise(rng));
+    p.box.bottom = c == 0 ? std::max(0.0f, 0.04f + 3 * noise(rng)) : 0.30f + 5 * noise(rng);
+    const std::vector<float> histogram = {0.7f + noise(rng), 0.3f, 0.0f, 0.0f};
+    return BuiltinTrainingSample{BuiltinFeatures(p, histogram), c};
+  };
+  std::vector<BuiltinTrainingSample> train, test;
+  for (int i = 0; i < 100; ++i) train.push_back(sample(i % 2));
+  for (int i = 0; i < 40; ++i) test.push_back(sample(i % 2));
+  Result<BuiltinModel> model = TrainBuiltinModel(train, {"wooden_spoon", "hand"}, BuiltinTrainOptions{});
+  ASSERT_TRUE(model.ok()) << model.status();
+  int right = 0;
+  for (const auto& s : test) {
+    Eigen::Index best;
+    PredictBuiltin(*model, s.features).maxCoeff(&best);
+    right += best == s.label;
+  }
+  EXPECT_GE(right, 38);
+}
+
 // Temperature scaling never makes the validation likelihood worse.
 TEST(BuiltinClassifierTest, TemperatureScalingDoesNotHurtCalibration) {
   BuiltinTrainReport report;

@@ -178,19 +178,22 @@ const std::vector<std::uint64_t> kContactSeeds = {1, 2, 3};
 // evaluate tracking --scenarios 20`: 19 of 20 lemons over seeds 1-20).
 TEST(PerceptionSimTest, KeepsTheLemonWhileTheKnifeCutsIt) { TrackThrough("slice", kContactSeeds, {"lemon"}, 15); }
 
-// KNOWN FAILING (issue 4, 2026-12-15), README.md, Known gaps; these take the
-// daemon's classifier (trained on ClassifierDataOptions' 40 scenarios: with
-// one trained on 15, seed 2's hand is read as a soup bowl):
-// - the bowl, 19 of 20 kept over seeds 1-20; seed 2 here loses it for one
-//   frame, its track re-learnt (not held at that moment) from a cluster less
-//   than half of which was the bowl;
-// - the tool the hand carries, 10 of 20 spoons and 1 of 20 knives kept.
-//   Mostly covered by the hand, its filter only predicts while the hand
-//   lifts it away (the lifted tool hides where it lay), and the tool that
-//   shows again in the hand is lost in the hand's cluster.
-TEST(PerceptionSimTest, DISABLED_KeepsTheBowlWhileTheSpoonStirsInIt) {
+// The bowl keeps its track while the spoon stirs in it and the hand reaches
+// over it (issue 4, 2026-12-18, `anchord evaluate tracking --scenarios 20`:
+// 20 of 20 bowls over seeds 1-20). It takes the daemon's classifier (trained
+// on ClassifierDataOptions' 40 scenarios). Until the classifier knew how high
+// a cluster floats over the table, seed 2 lost the bowl for one frame, its
+// track re-learnt from a cluster less than half of which was the bowl.
+TEST(PerceptionSimTest, KeepsTheBowlWhileTheSpoonStirsInIt) {
   TrackThrough("stir", kContactSeeds, {"soup_bowl"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
+
+// KNOWN FAILING (issue 4, 2026-12-18), README.md, Known gaps; with the
+// daemon's classifier: the tool the hand carries, 11 of 20 spoons and 2 of
+// 20 knives kept over seeds 1-20. Mostly covered by the hand, its filter
+// only predicts while the hand lifts it away (the lifted tool hides where it
+// lay), and the tool that shows again in the hand is lost in the hand's
+// cluster.
 TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

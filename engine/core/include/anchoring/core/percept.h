@@ -32,6 +32,7 @@ struct OrientedBox3 {
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
   Eigen::Vector3f extents = Eigen::Vector3f::Zero();
   float yaw = 0.0f;  // radians about the table normal
+  float bottom = 0.0f;  // height of its lowest point above the table, metres; 0 when it rests on it
 };
 
 struct Percept {

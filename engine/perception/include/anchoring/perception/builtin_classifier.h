@@ -7,7 +7,9 @@
 //
 // Features (BuiltinFeatures): the oriented box's height, its larger and
 // smaller horizontal extents, log volume, height / larger extent, smaller /
-// larger extent, and the colour histogram's bins as they are.
+// larger extent, the height of its bottom above the table (0 when it rests on
+// it: an arm's fragment floats far higher than a carried tool), and the
+// colour histogram's bins as they are.
 // Training is pure (no I/O); saving and loading are the model file's
 // (JSON, with a version). Classify() is const and thread-safe.
 #ifndef ANCHORING_PERCEPTION_BUILTIN_CLASSIFIER_H_
@@ -27,7 +29,7 @@ namespace anchoring::perception {
 std::vector<float> BuiltinFeatures(const Percept& percept, const std::vector<float>& color_histogram);
 
 struct BuiltinModel {
-  static constexpr int kVersion = 1;
+  static constexpr int kVersion = 2;  // 2: the box bottom's height above the table
   std::vector<std::string> categories;
   Eigen::VectorXf mean, scale;  // feature standardisation, fitted on the training set
   Eigen::MatrixXf weights;      // categories x (features + 1); the last column is the bias

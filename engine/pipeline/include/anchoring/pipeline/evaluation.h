@@ -106,10 +106,12 @@ struct AnchorIdentity {
   std::int64_t frames = 0;                      // observations, hand ones included
   std::int64_t matched_frames = 0;              // matched to an object by CLEAR-MOT
   std::int64_t hand_frames = 0;                 // on the occluder, with no object near (ignored)
+  std::int64_t hand_named_object_frames = 0;    // of those, frames where it claimed an object's category
   std::map<int, std::int64_t> matched_objects;  // object_id -> frames matched to it
   std::map<int, std::int64_t> surface_frames;   // AnchorObservation::surface_label -> frames (diagnosis)
   bool false_anchor = false;                    // never matched, and not a hand anchor
   bool hand_anchor = false;                     // more than half its frames on the occluder, none near an object
+  bool hand_named_object = false;               // a hand anchor that claimed an object's category in most of its frames
 };
 
 /// Counts over one scenario, or summed over several. The rates are computed
@@ -138,6 +140,10 @@ struct IdentityScores {
   std::int64_t anchors = 0;           // distinct anchors observed at least once
   std::int64_t false_anchors = 0;
   std::int64_t hand_anchors = 0;
+  /// Hand anchors that said they were an object (the arm read as a bowl): a
+  /// planner asking for that category is given the arm. Not counted in
+  /// false_anchors, which hand anchors are not.
+  std::int64_t hand_named_objects = 0;
   /// Per object and per anchor, for one scenario (empty in sums).
   std::vector<ObjectIdentity> objects;
   std::vector<AnchorIdentity> anchor_identities;

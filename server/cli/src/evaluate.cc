@@ -37,9 +37,9 @@
 #include "anchoring/affordance/feedback.h"
 #include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/core/ground_truth.h"
+#include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/evaluation.h"
-#include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/pipeline/tracking_evaluation.h"
 #include "anchoring/sim/scenario.h"
 #include "commands.h"
@@ -167,10 +167,9 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
   return out.str();
 }
 
-// --classifier: builtin (cached in DATA_DIR/models, trained at first use) or
-// none (null). Returns the exit code when it cannot, having said why.
-// --scenarios, in [1, max] (`for` names the evaluation when it has its own
-// bound), and --seed; the usage error's exit code when either is bad.
+// --scenarios, in [1, max] (for_what names the evaluation whose bound it
+// is, when it has its own), and --seed; the usage error's exit code when
+// either is bad.
 std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const std::string& for_what, int* scenarios,
                                     std::uint64_t* seed) {
   *scenarios = vm["scenarios"].as<int>();
@@ -183,6 +182,8 @@ std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const 
   return std::nullopt;
 }
 
+// --classifier: builtin (cached in DATA_DIR/models, trained at first use) or
+// none (null). Returns the exit code when it cannot, having said why.
 std::optional<int> ClassifierFromFlag(const std::string& flag, const perception::SegmenterOptions& segmenter,
                                       std::shared_ptr<const perception::Classifier>* out) {
   if (flag == "none") return std::nullopt;

@@ -141,15 +141,15 @@ std::string Row(const std::string& index, const std::string& scenario, const std
   row << "| " << index << " | " << scenario << " | " << seed << " | " << s.frames << " | " << s.truth_objects << " | "
       << s.anchors << " | " << Fixed(s.idf1(), 3) << " | " << Fixed(s.idp(), 3) << " | " << Fixed(s.idr(), 3) << " | "
       << Fixed(s.mota(), 3) << " | " << s.misses << " | " << s.false_positives << " | " << s.id_switches << " | "
-      << s.fragmentations << " | " << s.false_anchors << " | " << s.hand_anchors << " | "
-      << Fixed(s.category_accuracy(), 3) << " | " << Fixed(seconds, 1) << " |\n";
+      << s.fragmentations << " | " << s.false_anchors << " | " << s.hand_anchors << " (" << s.hand_named_objects
+      << ") | " << Fixed(s.category_accuracy(), 3) << " | " << Fixed(seconds, 1) << " |\n";
   return row.str();
 }
 
 std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_m) {
   std::ostringstream out;
   out << "| # | scenario | seed | frames | objects | anchors | IDF1 | IDP | IDR | MOTA | FN | FP | ID switches | "
-         "fragmentations | false anchors | hand anchors | category accuracy | s |\n"
+         "fragmentations | false anchors | hand anchors (named objects) | category accuracy | s |\n"
       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < e.scenarios.size(); ++i) {
     const pipeline::ScenarioEvaluation& s = e.scenarios[i];

@@ -453,6 +453,9 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       redetected[again] = true;
       continue;
     }
+    // A part of the hand's cluster that no known object takes: more of the
+    // arm, or an object it holds that is seeded once it leaves the hand.
+    if (off_hand[i] && !options_.hand_parts_seed) continue;
     start_track(pool_.Seed(frame, seg.clusters[i]), i, std::move(categories));
   }
   for (std::size_t t = 0; t < tracks.size(); ++t) {

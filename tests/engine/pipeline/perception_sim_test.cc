@@ -18,6 +18,7 @@
 #include "anchoring/perception/builtin_classifier.h"
 #include "anchoring/perception/perceiver.h"
 #include "anchoring/pipeline/classifier_training.h"
+#include "anchoring/pipeline/evaluation.h"
 #include "anchoring/pipeline/tracking_evaluation.h"
 #include "anchoring/sim/scenario.h"
 #include "anchoring/sim/scene.h"
@@ -188,8 +189,28 @@ TEST(PerceptionSimTest, KeepsTheBowlWhileTheSpoonStirsInIt) {
   TrackThrough("stir", kContactSeeds, {"soup_bowl"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
 
+// Parts the Perceiver splits off the hand's cluster are not anchored as new
+// objects (PerceiverOptions::hand_parts_seed): in slice seed 1, seeding from
+// them anchors the arm as two coffee mugs and a cutting board (issue 4,
+// 2026-12-18; `anchord evaluate anchoring --json`, hand_named_objects). Both
+// halves are asserted, so that the scene still shows what the rule prevents.
+TEST(PerceptionSimTest, TheArmIsNotAnchoredAsAnObject) {
+  pipeline::AnchoringEvaluationOptions options;
+  options.scenarios = 1;
+  options.scenario_names = {"slice"};
+  options.classifier = BuiltinClassifier(pipeline::ClassifierDataOptions{}.scenarios);
+  ASSERT_NE(options.classifier, nullptr);
+  Result<pipeline::AnchoringEvaluation> kept = pipeline::EvaluateAnchoring(options);
+  ASSERT_TRUE(kept.ok()) << kept.status();
+  EXPECT_EQ(kept->totals.hand_named_objects, 0);
+  options.perceiver.hand_parts_seed = true;
+  Result<pipeline::AnchoringEvaluation> seeded = pipeline::EvaluateAnchoring(options);
+  ASSERT_TRUE(seeded.ok()) << seeded.status();
+  EXPECT_GT(seeded->totals.hand_named_objects, 0);
+}
+
 // KNOWN FAILING (issue 4, 2026-12-18), README.md, Known gaps; with the
-// daemon's classifier: the tool the hand carries, 11 of 20 spoons and 2 of
+// daemon's classifier: the tool the hand carries, 9 of 20 spoons and 3 of
 // 20 knives kept over seeds 1-20. Mostly covered by the hand, its filter
 // only predicts while the hand lifts it away (the lifted tool hides where it
 // lay), and the tool that shows again in the hand is lost in the hand's

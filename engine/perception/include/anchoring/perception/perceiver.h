@@ -33,7 +33,12 @@
 //    object, or the filter slid onto the hand), which re-learns its model
 //    there and keeps its id; or by a track of that category lost (dropped)
 //    within dormant_frames near there, which comes back under its id; or
-//    else a new object, which seeds a track;
+//    else a new object, which seeds a track, unless it is a part split off
+//    the hand's cluster (hand_parts_seed): that is a known object the hand
+//    holds, found again as above, or more of the arm (measured: 17 of the 19
+//    such parts that seeded a track over 20 scenarios were the arm, read as a
+//    spoon, a mug, a board; an object brought in by the hand seeds its track
+//    once it leaves the hand's cluster);
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
 //    still close to the model's (not the object plus a grasping hand) and
@@ -67,6 +72,7 @@ struct PerceiverOptions {
   int min_unexplained_pixels = 600;     // a connected part of a tracked cluster that no track explains is a new object ...
   std::string occluder_category = "hand";  // ... unless, split off a cluster that a track of this category
                                            // claims, it is classified as this category too (more of the arm)
+  bool hand_parts_seed = false;         // true: a part split off the hand's cluster may seed a new track
   int reclassify_every_frames = 5;
   float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later

@@ -8,8 +8,8 @@
 // Features (BuiltinFeatures): the oriented box's height, its larger and
 // smaller horizontal extents, log volume, height / larger extent, smaller /
 // larger extent, the height of its bottom above the table (0 when it rests on
-// it: an arm's fragment floats far higher than a carried tool), and the
-// colour histogram's bins as they are.
+// it; a white sleeve's fragment 30-45 cm up was read as a white soup bowl
+// without it), and the colour histogram's bins as they are.
 // Training is pure (no I/O); saving and loading are the model file's
 // (JSON, with a version). Classify() is const and thread-safe.
 #ifndef ANCHORING_PERCEPTION_BUILTIN_CLASSIFIER_H_

@@ -37,8 +37,8 @@
 //    the hand's cluster (hand_parts_seed): that is a known object the hand
 //    holds, found again as above, or more of the arm (measured: 17 of the 19
 //    such parts that seeded a track over 20 scenarios were the arm, read as a
-//    spoon, a mug, a board; an object brought in by the hand seeds its track
-//    once it leaves the hand's cluster);
+//    spoon, a mug, a board, a grater or a bottle; an object brought in by the
+//    hand seeds its track once it leaves the hand's cluster);
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
 //    still close to the model's (not the object plus a grasping hand) and

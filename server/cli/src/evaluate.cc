@@ -182,12 +182,10 @@ std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const 
   return std::nullopt;
 }
 
-// --classifier: builtin (cached in DATA_DIR/models, trained at first use) or
-// none (null). Returns the exit code when it cannot, having said why.
-std::optional<int> ClassifierFromFlag(const std::string& flag, const perception::SegmenterOptions& segmenter,
-                                      std::shared_ptr<const perception::Classifier>* out) {
-  if (flag == "none") return std::nullopt;
-  if (flag != "builtin") return UsageError("evaluate", "--classifier '" + flag + "' is not builtin or none");
+// The built-in classifier, cached in DATA_DIR/models (trained at first use).
+// Returns the exit code when it cannot, having said why.
+std::optional<int> BuiltinFromDataDir(const perception::SegmenterOptions& segmenter,
+                                      std::shared_ptr<const perception::BuiltinClassifier>* out) {
   Result<std::shared_ptr<const perception::BuiltinClassifier>> builtin =
       pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(DefaultDataDir()), segmenter);
   if (!builtin.ok()) {
@@ -195,6 +193,18 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
     return kExitFailure;
   }
   *out = *builtin;
+  return std::nullopt;
+}
+
+// --classifier: builtin (BuiltinFromDataDir) or none (null). Returns the exit
+// code when it cannot, having said why.
+std::optional<int> ClassifierFromFlag(const std::string& flag, const perception::SegmenterOptions& segmenter,
+                                      std::shared_ptr<const perception::Classifier>* out) {
+  if (flag == "none") return std::nullopt;
+  if (flag != "builtin") return UsageError("evaluate", "--classifier '" + flag + "' is not builtin or none");
+  std::shared_ptr<const perception::BuiltinClassifier> builtin;
+  if (const std::optional<int> failed = BuiltinFromDataDir(segmenter, &builtin)) return failed;
+  *out = std::move(builtin);
   return std::nullopt;
 }
 
@@ -282,13 +292,9 @@ int RunClassifierEvaluation(const po::variables_map& vm) {
   if (seed < trained.first_seed + trained.scenarios && seed + data_options.scenarios > trained.first_seed)
     std::cerr << "anchord evaluate: note: seeds " << trained.first_seed << "-" << trained.first_seed + trained.scenarios - 1
               << " are the classifier's training scenarios" << std::endl;
-  Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =
-      pipeline::LoadOrTrainBuiltinClassifier(BuiltinClassifierPath(DefaultDataDir()), data_options.segmenter);
-  if (!classifier.ok()) {
-    std::cerr << "anchord evaluate: " << classifier.status().message() << "\n";
-    return kExitFailure;
-  }
-  const perception::BuiltinModel& model = (*classifier)->model();
+  std::shared_ptr<const perception::BuiltinClassifier> classifier;
+  if (const std::optional<int> failed = BuiltinFromDataDir(data_options.segmenter, &classifier)) return *failed;
+  const perception::BuiltinModel& model = classifier->model();
   std::cerr << "classifier: " << data_options.scenarios << " scenarios from seed " << seed << " ..." << std::endl;
   const Result<pipeline::ClassifierData> data = pipeline::SimulatedClassifierData(data_options);
   if (!data.ok()) {
@@ -300,7 +306,6 @@ int RunClassifierEvaluation(const po::variables_map& vm) {
     std::map<std::string, int> read_as;  // the errors
   };
   std::map<std::string, Row> rows;
-  int right = 0;
   for (const perception::BuiltinTrainingSample& sample : data->samples) {
     const Eigen::VectorXf p = perception::PredictBuiltin(model, sample.features);
     Eigen::Index best;
@@ -311,7 +316,6 @@ int RunClassifierEvaluation(const po::variables_map& vm) {
     ++row.clusters;
     if (read == truth) {
       ++row.right;
-      ++right;
     } else {
       ++row.read_as[read];
       row.confident_wrong += top >= 0.8f;
@@ -337,6 +341,8 @@ int RunClassifierEvaluation(const po::variables_map& vm) {
     table << "| " << name << " | " << row.clusters << " | " << Fixed(recall, 3) << " | " << row.confident_wrong
           << " | " << errors << " |\n";
   }
+  int right = 0;
+  for (const auto& [name, row] : rows) right += row.right;
   const double accuracy = n ? static_cast<double>(right) / n : 0.0;
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "classifier"}, {"first_seed", seed}, {"scenarios", data_options.scenarios},

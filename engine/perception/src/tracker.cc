@@ -146,6 +146,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float inv_d2 = 1.0f / (o.distance_sigma_m * o.distance_sigma_m);
   const float inv_c2 = 1.0f / (o.color_sigma * o.color_sigma);
+  const float brightness_weight = BrightnessWeight(o);
   // An inlier agrees in depth and colour within 2 sigma: a model sitting on
   // the bare table (a thin object's, once the object is lifted) agrees in
   // depth alone, and must not keep its track alive.
@@ -186,7 +187,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       continue;
     }
     const float d2 = (obs - p).squaredNorm();
-    const float c2 = (Colour(frame.colors[pixel], BrightnessWeight(o)) - f.colour[i]).squaredNorm();
+    const float c2 = (Colour(frame.colors[pixel], brightness_weight) - f.colour[i]).squaredNorm();
     s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
     if (d2 < inlier_d2 && c2 < inlier_c2) ++s.inliers;
     else if (obs.z() >= p.z() - 2.0f * o.distance_sigma_m) ++s.contradicting;  // not a finger on top of it
@@ -441,6 +442,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
+  const float brightness_weight = BrightnessWeight(options_);
   const Table table(table_plane_, options_);
   pixels.reserve(it->model.size());
   const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
@@ -453,7 +455,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     const int pixel = v * frame.width + u;
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
-        (Colour(frame.colors[pixel], BrightnessWeight(options_)) - it->colour[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
+        (Colour(frame.colors[pixel], brightness_weight) - it->colour[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
         !table.Bare(obs))
       pixels.push_back(pixel);
   }

@@ -17,9 +17,10 @@
 //
 // A still object that rests on the table is held: once its estimate has
 // stayed near its mean for a few frames, the filter is not run while the
-// frame does not contradict the object there (an occluder in front is no evidence that it moved; the table
-// seen where it lay, or another colour at its depth, is). That keeps a knife
-// that the hand covers from sliding onto the hand, and saves the filter its work.
+// frame does not contradict the object there (an occluder in front is no
+// evidence that it moved; the table seen where it lay, or another colour at
+// its depth, is). That keeps a knife that the hand covers from sliding onto
+// the hand, and saves the filter its work.
 // A tool the hand pauses with in the air is not held: the hand moves it
 // again without uncovering where it was (measured: a spoon held at the top of
 // its lift stayed put while the hand carried it off).
@@ -96,7 +97,7 @@ struct TrackState {
   int occluded_frames = 0;  // in a row: frames it only predicted (less than min_visible_fraction visible)
   std::uint64_t age_frames = 0;
   int still_frames = 0;     // in a row: frames the estimate stayed within still_radius_m of its mean (not counting held ones)
-  bool held = false;        // this frame: still, and not contradicted where it was
+  bool held = false;        // this frame: still, resting on the table, and not contradicted where it was
 };
 
 class TrackerPool {

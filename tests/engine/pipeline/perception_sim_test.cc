@@ -214,7 +214,7 @@ TEST(PerceptionSimTest, TheArmIsNotAnchoredAsAnObject) {
 // 20 knives kept over seeds 1-20 (8 and 2 over seeds 21-40). Mostly covered
 // by the hand, its filter only predicts while the hand lifts it away (the
 // lifted tool hides where it lay), and the tool that shows again in the hand
-// is lost in the hand's cluster, whose model has learnt it.
+// lies within what the hand's footprint explains of the hand's cluster.
 TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

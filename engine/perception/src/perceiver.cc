@@ -273,8 +273,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     // model_points of the model_pixels pixels it was learned from.
     const double spacing = std::sqrt(static_cast<double>(memory_[tracks[t].id.value()].model_pixels) /
                                      std::max(1, options_.tracker.model_points));
-    radii[t] = std::clamp(static_cast<int>(std::ceil(1.5 * spacing)), 4,
-                          deformable[t] ? std::max(4, options_.hand_footprint_radius_max) : 16);
+    radii[t] = std::clamp(static_cast<int>(std::ceil(1.5 * spacing)), 4, 16);
   }
   auto claims = [&] { return Claims(seg, footprints, options_.min_claim_points, options_.min_claim_fraction); };
   MergeExclusiveClaims(seg, claims());

@@ -2,7 +2,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -30,25 +29,9 @@ float Gaussian(std::uint64_t& state) {
   return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
 }
 
-// A point's colour as the likelihood compares it: its chromaticity (r, g
-// of r+g+b), which shading leaves alone, and its log brightness scaled by
-// `brightness_weight` (color_sigma / brightness_sigma), so that one squared
-// distance over color_sigma^2 weighs both.
-// (The likelihood takes a point's colour for every particle: the log comes
-// from a table of the 766 possible sums.)
-Eigen::Vector3f Colour(const Rgb8& c, float brightness_weight) {
-  static const std::array<float, 766> kLogBrightness = [] {
-    std::array<float, 766> table{};
-    for (std::size_t sum = 0; sum < table.size(); ++sum) table[sum] = std::log(static_cast<float>(sum) + 10.0f);
-    return table;
-  }();
-  const int sum = int{c.r} + c.g + c.b;
-  const float inv = 1.0f / (static_cast<float>(sum) + 1.0f);
-  return Eigen::Vector3f(c.r * inv, c.g * inv, brightness_weight * kLogBrightness[sum]);
-}
-
-float BrightnessWeight(const TrackerOptions& o) {
-  return o.brightness_sigma > 0 ? o.color_sigma / o.brightness_sigma : 0.0f;
+Eigen::Vector2f Chroma(const Rgb8& c) {
+  const float sum = static_cast<float>(c.r) + c.g + c.b + 1.0f;
+  return Eigen::Vector2f(c.r / sum, c.g / sum);
 }
 
 // The cost of a model point against the frame, and what it says.
@@ -83,7 +66,7 @@ struct TrackerPool::Filter {
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();  // estimate, relative to the model
   Eigen::Vector3f angular_velocity = Eigen::Vector3f::Zero();      // rotation vector per frame
   std::vector<Eigen::Vector3f> model;   // offsets from the centroid
-  std::vector<Eigen::Vector3f> colour;  // model point colours (Colour)
+  std::vector<Eigen::Vector2f> chroma;  // model point colours
   std::vector<Pose> particles;
   std::vector<float> log_weights;
   Eigen::Vector3d still_sum = Eigen::Vector3d::Zero();  // of the estimates since it has been still
@@ -116,27 +99,15 @@ class Table {
         known_(o.table_evidence && plane.head<3>().squaredNorm() > 0),
         min_height_(o.table_min_height_m),
         band_(o.table_band_m) {}
-  bool known() const { return known_; }
   bool Into(const Eigen::Vector3f& model) const { return known_ && Height(model) < min_height_; }
   bool Bare(const Eigen::Vector3f& seen) const { return known_ && Height(seen) < band_; }
 
-  float Height(const Eigen::Vector3f& p) const { return plane_.head<3>().dot(p) + plane_.w(); }
-
  private:
+  float Height(const Eigen::Vector3f& p) const { return plane_.head<3>().dot(p) + plane_.w(); }
   Eigen::Vector4f plane_;
   bool known_;
   float min_height_, band_;
 };
-
-// Whether the model at `pose` rests on the table: its lowest point is within
-// max_height of it. True when no table is known (nothing says otherwise).
-bool RestsOnTable(const TrackerPool::Filter& f, const Pose& pose, const Table& table, float max_height) {
-  if (!table.known()) return true;
-  const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
-  float lowest = std::numeric_limits<float>::infinity();
-  for (const Eigen::Vector3f& m : f.model) lowest = std::min(lowest, table.Height(pose.t + rotation * m));
-  return lowest <= max_height;
-}
 
 Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o,
               const Table& table) {
@@ -146,7 +117,6 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float inv_d2 = 1.0f / (o.distance_sigma_m * o.distance_sigma_m);
   const float inv_c2 = 1.0f / (o.color_sigma * o.color_sigma);
-  const float brightness_weight = BrightnessWeight(o);
   // An inlier agrees in depth and colour within 2 sigma: a model sitting on
   // the bare table (a thin object's, once the object is lifted) agrees in
   // depth alone, and must not keep its track alive.
@@ -187,7 +157,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       continue;
     }
     const float d2 = (obs - p).squaredNorm();
-    const float c2 = (Colour(frame.colors[pixel], brightness_weight) - f.colour[i]).squaredNorm();
+    const float c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
     s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
     if (d2 < inlier_d2 && c2 < inlier_c2) ++s.inliers;
     else if (obs.z() >= p.z() - 2.0f * o.distance_sigma_m) ++s.contradicting;  // not a finger on top of it
@@ -206,7 +176,6 @@ void RecordEvidence(TrackState& state, const Score& at, int model_size, const Tr
 }
 
 void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<int>& pixels, int model_points,
-                float brightness_weight,
                 std::uint64_t& rng, Eigen::Vector3f* centroid_out) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int n = 0;
@@ -219,7 +188,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
   ANCHORING_THROW_UNLESS(n > 0, "a cluster with no finite point", pixels.size());
   const Eigen::Vector3f centroid = (sum / n).cast<float>();
   f.model.clear();
-  f.colour.clear();
+  f.chroma.clear();
   // A strided sample with a random phase covers the whole cluster evenly.
   const double stride = std::max(1.0, static_cast<double>(pixels.size()) / model_points);
   double at = Uniform(rng) * stride;
@@ -229,7 +198,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
     const Eigen::Vector3f& p = frame.points[i];
     if (!std::isfinite(p.z())) continue;
     f.model.push_back(p - centroid);
-    f.colour.push_back(Colour(frame.colors[i], brightness_weight));
+    f.chroma.push_back(Chroma(frame.colors[i]));
   }
   *centroid_out = centroid;
 }
@@ -259,7 +228,7 @@ void TrackerPool::Revive(TrackId id, const Frame& frame, const std::vector<int>&
   Filter f;
   f.rng = options_.seed ^ (0xD1B54A32D192ED03ull * id.value());
   Eigen::Vector3f centroid;
-  LearnModel(f, frame, cluster_pixels, options_.model_points, BrightnessWeight(options_), f.rng, &centroid);
+  LearnModel(f, frame, cluster_pixels, options_.model_points, f.rng, &centroid);
   f.state.id = id;
   f.state.model_generation = ++models_learnt_;
   f.state.position = centroid;
@@ -278,7 +247,7 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
   for (Filter& f : filters_) {
     if (f.state.id != id) continue;
     Eigen::Vector3f centroid;
-    LearnModel(f, frame, cluster_pixels, options_.model_points, BrightnessWeight(options_), f.rng, &centroid);
+    LearnModel(f, frame, cluster_pixels, options_.model_points, f.rng, &centroid);
     // The new model is learnt as the object stands now: the particles keep
     // their spread about the estimate, re-expressed against it.
     const Eigen::Vector3f shift = centroid - f.state.position;
@@ -315,8 +284,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
       const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
       const Score here = ScoreAt(f, rest, frame, options_, table);
-      if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting) &&
-          RestsOnTable(f, rest, table, options_.hold_max_height_m)) {
+      if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting)) {
         f.state.held = true;
         f.state.position = rest.t;
         f.state.velocity.setZero();
@@ -442,7 +410,6 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
-  const float brightness_weight = BrightnessWeight(options_);
   const Table table(table_plane_, options_);
   pixels.reserve(it->model.size());
   const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
@@ -455,7 +422,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     const int pixel = v * frame.width + u;
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
-        (Colour(frame.colors[pixel], brightness_weight) - it->colour[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
+        (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
         !table.Bare(obs))
       pixels.push_back(pixel);
   }

@@ -269,45 +269,5 @@ TEST(TrackerPoolTest, SameSeedSameTracks) {
   EXPECT_EQ(run(), run());
 }
 
-// Issue 4, 2026-12-18: only an object that rests on the table is held. A
-// tool the hand pauses with in the air is not: the hand moves it on without
-// uncovering where it was. Here the grey wall at 1.2 m is the table.
-TEST(TrackerPoolTest, HoldsOnlyAnObjectRestingOnTheTable) {
-  const Eigen::Vector4f table(0.0f, 0.0f, -1.0f, 1.2f);
-  auto held_after_still_frames = [&](float z) {
-    TrackerPool pool(TrackerOptions{});
-    const Patch box{{0.0f, 0.0f}, 0.04f, z, kRed};
-    const Frame frame = Render({box});
-    pool.Seed(frame, PixelsAt(frame, z));
-    for (int i = 0; i < 15; ++i) pool.Update(frame, table);
-    EXPECT_EQ(pool.size(), 1u);
-    return pool.size() == 1 && pool.tracks()[0].held;
-  };
-  EXPECT_TRUE(held_after_still_frames(1.185f));  // 1.5 cm over the table: on it, or on a board
-  EXPECT_FALSE(held_after_still_frames(1.1f));   // 10 cm over it: in the hand
-}
-
-// Issue 4, 2026-12-18: a black knife handle has the chromaticity of the skin
-// holding it (the simulator's colours for both, here). The handle jumps 3 cm
-// one way while a patch of skin appears 3 cm the other way: with brightness
-// compared the track follows the handle; on chromaticity alone it takes the
-// skin.
-TEST(TrackerPoolTest, TellsADarkObjectFromABrightOneOfItsChromaticity) {
-  const Rgb8 dark{31, 26, 23}, bright{197, 151, 124};  // 0.12 0.10 0.09 and 0.9 x (0.86 0.66 0.54)
-  auto x_after = [&](float brightness_sigma) {
-    TrackerOptions options;
-    options.brightness_sigma = brightness_sigma;
-    TrackerPool pool(options);
-    const Frame first = Render({Patch{{0.0f, 0.0f}, 0.02f, 1.0f, dark}});
-    pool.Seed(first, PixelsAt(first, 1.0f));
-    const Frame after = Render({Patch{{0.03f, 0.0f}, 0.02f, 1.0f, dark}, Patch{{-0.03f, 0.0f}, 0.02f, 1.0f, bright}});
-    for (int i = 0; i < 20; ++i) pool.Update(after);
-    EXPECT_EQ(pool.size(), 1u);
-    return pool.size() == 1 ? pool.tracks()[0].position.x() : 0.0f;
-  };
-  EXPECT_NEAR(x_after(TrackerOptions{}.brightness_sigma), 0.03f, kFollowTolerance);
-  EXPECT_NEAR(x_after(0.0f), -0.03f, kFollowTolerance);
-}
-
 }  // namespace
 }  // namespace anchoring::perception

@@ -210,11 +210,11 @@ TEST(PerceptionSimTest, TheArmIsNotAnchoredAsAnObject) {
 }
 
 // KNOWN FAILING (issue 4, 2026-12-18), README.md, Known gaps; with the
-// daemon's classifier: the tool the hand carries, 14 of 20 spoons and 1 of
-// 20 knives kept over seeds 1-20 (8 and 2 over seeds 21-40). Mostly covered
-// by the hand, its filter only predicts while the hand lifts it away (the
-// lifted tool hides where it lay), and the tool that shows again in the hand
-// lies within what the hand's footprint explains of the hand's cluster.
+// daemon's classifier: the tool the hand carries, 9 of 20 spoons and 3 of
+// 20 knives kept over seeds 1-20. Mostly covered by the hand, its filter
+// only predicts while the hand lifts it away (the lifted tool hides where it
+// lay), and the tool that shows again in the hand is lost in the hand's
+// cluster.
 TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

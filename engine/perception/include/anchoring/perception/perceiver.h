@@ -69,12 +69,10 @@ struct PerceiverOptions {
   float refresh_size_ratio_max = 1.6f;  // one the model was learned from (not an object grasped by the hand)
   int min_claim_points = 5;             // a track explains a cluster when this many of its footprint's points,
   float min_claim_fraction = 0.15f;     // and this fraction of them, fall in it
-  int min_unexplained_pixels = 300;     // a connected part of a tracked cluster that no track explains is a new object ...
+  int min_unexplained_pixels = 600;     // a connected part of a tracked cluster that no track explains is a new object ...
   std::string occluder_category = "hand";  // ... unless, split off a cluster that a track of this category
                                            // claims, it is classified as this category too (more of the arm)
   bool hand_parts_seed = false;         // true: a part split off the hand's cluster may seed a new track
-  int hand_footprint_radius_max = 8;    // pixels around the hand's footprint that it explains (other tracks: up to 16);
-                                        // more would swallow a tool in the hand, a blade 13 px wide at 1.1 m
   int reclassify_every_frames = 5;
   float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later

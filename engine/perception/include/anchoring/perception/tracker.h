@@ -15,19 +15,11 @@
 // model point is an occluder (no evidence either way), one behind it or
 // missing is evidence against the particle.
 //
-// A still object that rests on the table is held: once its estimate has
-// stayed near its mean for a few frames, the filter is not run while the
-// frame does not contradict the object there (an occluder in front is no
-// evidence that it moved; the table seen where it lay, or another colour at
-// its depth, is). That keeps a knife that the hand covers from sliding onto
-// the hand, and saves the filter its work.
-// A tool the hand pauses with in the air is not held: the hand moves it
-// again without uncovering where it was (measured: a spoon held at the top of
-// its lift stayed put while the hand carried it off).
-//
-// Colour is compared as chromaticity, which shading leaves alone, plus a
-// loose log-brightness term: a black knife handle has the chromaticity of
-// skin, and its model slid onto the hand holding it.
+// A still object is held: once its estimate has stayed near its mean for a
+// few frames, the filter is not run while the frame does not contradict the
+// object there (an occluder in front is no evidence that it moved; the table
+// seen where it lay, or another colour at its depth, is). That keeps a knife
+// that the hand covers from sliding onto the hand, and saves the filter its work.
 //
 // Inputs:  organized Frames; Seed() with a cluster's pixel indices.
 // Outputs: tracks() with each track's position (model centroid), velocity,
@@ -54,8 +46,6 @@ struct TrackerOptions {
   float rotation_sigma_rad = 0.04f;    // random-walk std of the rotation per frame and axis (2.3 degrees)
   float distance_sigma_m = 0.008f;     // std of a model point's 3D distance to its observation
   float color_sigma = 0.12f;           // std of the chromaticity difference (r, g of r+g+b)
-  float brightness_sigma = 1.0f;       // std of the log-brightness difference (a factor e); 0: not compared. Loose,
-                                       // for shading and a metal's glints; it tells a black knife handle from skin
   float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
   float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
@@ -70,8 +60,6 @@ struct TrackerOptions {
   int still_frames_to_hold = 8;        // frames the estimate stayed within still_radius_m of its mean before it is held there
   float still_radius_m = 0.01f;
   float hold_max_contradiction = 0.3f; // held while at most this fraction of its unoccluded points contradict it
-  float hold_max_height_m = 0.035f;    // and, given the table, while its lowest model point is this near it (it rests
-                                       // there, or on a board; a tool the hand pauses with in the air is not held)
   // Given the table (Update's plane): a model point lower than
   // table_min_height_m above it is in the table (each was learnt above the
   // segmenter's 7 mm cut), and an observation within table_band_m of it is
@@ -97,7 +85,7 @@ struct TrackState {
   int occluded_frames = 0;  // in a row: frames it only predicted (less than min_visible_fraction visible)
   std::uint64_t age_frames = 0;
   int still_frames = 0;     // in a row: frames the estimate stayed within still_radius_m of its mean (not counting held ones)
-  bool held = false;        // this frame: still, resting on the table, and not contradicted where it was
+  bool held = false;        // this frame: still, and not contradicted where it was
 };
 
 class TrackerPool {

@@ -231,6 +231,7 @@ async function run() {
     window.table = null;
     window.statsSeen = 0;
     window.frameT = null;
+    window.streamed = new Map();  // anchor id -> [{at, p}]
     const ws = new WebSocket(`${location.origin.replace(/^http/, 'ws')}/api/v1/stream`);
     ws.onopen = () => ws.send(JSON.stringify({ type: 'subscribe', types: [
       'stats', 'anchor.acquired', 'anchor.reacquired', 'anchor.tracked', 'anchor.lost', 'anchor.deleted',
@@ -239,6 +240,20 @@ async function run() {
       const j = JSON.parse(m.data);
       if (j.type === 'stats') { window.statsSeen++; if (j.table) window.table = j.table; }
       else if (typeof j.t === 'number' && j.t > 0) window.frameT = j.t;
+      // Every position the stream sends, per anchor, when it arrived.
+      const a = j.anchor;
+      if (a && a.position && typeof j.anchor_id === 'string') {
+        if (!window.streamed.has(j.anchor_id)) window.streamed.set(j.anchor_id, []);
+        window.streamed.get(j.anchor_id).push({ at: Date.now(), p: a.position });
+      }
+    };
+    window.streamedSince = (since) => {
+      const out = {};
+      for (const [id, list] of window.streamed) {
+        while (list.length && list[0].at < since - 5000) list.shift();
+        out[id] = list.filter((s) => s.at >= since).map((s) => s.p);
+      }
+      return out;
     };
   });
 
@@ -273,6 +288,7 @@ async function run() {
   const samples = [];
   const restLog = [];  // {at, byId}
   const firstSeen = new Map();
+  const awayCount = new Map();  // marker id -> samples running >= 5 cm from where first seen
   const unknownSince = new Map();  // marker id -> when REST first lacked it
   let moved = null;
   const counts = { still: 0, moving: 0, movedAnchor: 0 };
@@ -287,6 +303,7 @@ async function run() {
     const at = Date.now();
     restLog.push({ at, byId: after });
     const table = await probe.evaluate(() => window.table);
+    const streamed = await probe.evaluate((since) => window.streamedSince(since), at - LAG);
     samples.push({ at, markers });
     check(markers.length > 0, 'no anchor on the map (#map g.anchor)');
     for (const m of markers) {
@@ -309,7 +326,9 @@ async function run() {
       if (!firstSeen.has(m.id)) firstSeen.set(m.id, { ...m, at, rest: a.position });
       const f = firstSeen.get(m.id);
       const d = Math.hypot(m.x - f.x, m.y - f.y);
-      if (a.category !== 'hand' && d >= 0.05 && !moved)
+      // Moved: 5 cm away in two samples running, not a one-frame jump of the anchor.
+      awayCount.set(m.id, d >= 0.05 ? (awayCount.get(m.id) ?? 0) + 1 : 0);
+      if (a.category !== 'hand' && awayCount.get(m.id) >= 2 && !moved)
         moved = { id: m.id, category: a.category, d, seconds: (at - f.at) / 1000, firstAt: f.at, restNow: a.position };
     }
     // REST positions of the last LAG ms, per anchor; still = within 5 mm.
@@ -324,17 +343,28 @@ async function run() {
         if (A === B || !sB || (sA && A.id > B.id)) continue;  // B is a still reference; still pairs once
         const got = mapDist(A, B);
         const expected = (sA ? [A.track.at(-1)] : A.track).map((p) => planar(p, B.track.at(-1), table));
-        const best = expected.reduce((x, y) => (Math.abs(got - y) < Math.abs(got - x) ? y : x));
-        const err = Math.abs(got - best);
-        // A moving anchor may be drawn anywhere between two REST reads: allow
-        // its largest step between consecutive reads (a hand moves ~5 cm in one).
+        // A moving anchor may be drawn at a position no REST read answered:
+        // one between two reads, or a one-frame jump (a 30 s run of this
+        // scene had the spoon's anchor jump 14-16 cm for one frame and back,
+        // twice). So it matches either a position the stream sent it in the
+        // last LAG ms (as the probe page received them), or REST's positions
+        // within its largest step between consecutive reads (a hand moves
+        // ~5 cm in one).
+        const sent = sA ? [] : (streamed[A.id] ?? []).map((p) => planar(p, B.track.at(-1), table));
+        const nearest = (list) => list.reduce((x, y) => (Math.abs(got - y) < Math.abs(got - x) ? y : x), Infinity);
         let step = 0;
         for (let i = 1; !sA && i < expected.length; ++i) step = Math.max(step, Math.abs(expected[i] - expected[i - 1]));
+        const fromStream = nearest(sent);
+        const onStream = Math.abs(got - fromStream) <= 0.02;
+        if (onStream) step = 0;
+        const best = onStream ? fromStream : nearest(expected);
+        const err = Math.abs(got - best);
         const tolerance = 0.02 + step;
         if (err - step > worst.err) worst = { err: err - step, a: A.id, b: B.id };
         check(err <= tolerance, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
                            `${table ? 'table plane' : '(x, z) plane'} ${sA ? 'is' : 'was at best, over the last 2 s,'} ${best.toFixed(3)} m ` +
-                           `(tolerance ${tolerance.toFixed(3)}; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)`);
+                           `(tolerance ${tolerance.toFixed(3)}; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)` +
+                           (sA ? '' : `; the stream's ${sent.length} positions of ${A.id} in that time at best ${fromStream.toFixed(3)} m`));
         if (sA) counts.still++; else counts.moving++;
         if (moved && A.id === moved.id) counts.movedAnchor++;
       }
@@ -354,7 +384,7 @@ async function run() {
   const table = await probe.evaluate(() => window.table);
   const trails = samples.at(-1).markers.filter((m) => m.hasTrail).length;
   console.log(`ok: ${moved.id} (${moved.category}) moved ${(moved.d * 100).toFixed(1)} cm on the map in ${moved.seconds.toFixed(1)} s ` +
-              `(${(restMoved * 100).toFixed(1)} cm in /api/v1/anchors); ${samples.length} samples; map distances match REST on the ` +
+              `(${(restMoved * 100).toFixed(1)} cm in /api/v1/anchors); ${samples.length} samples; map distances match REST or the stream on the ` +
               `${table ? 'table plane' : '(x, z) plane (no table yet)'} for ${counts.still} still pairs and ${counts.moving} ` +
               `moving-to-still pairs (worst ${(worst.err * 100).toFixed(1)} cm, ${worst.a}-${worst.b}); ` +
               `${trails} of ${samples.at(-1).markers.length} markers have a trail`);

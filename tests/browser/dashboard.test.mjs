@@ -276,8 +276,9 @@ async function run() {
   // anchor, and the distances between markers must be the REST positions'
   // distances on the table plane: between two anchors that REST shows still
   // over the last LAG s, and between a still one and a moving one at one of
-  // the moving one's REST positions of the last LAG s (the page draws the
-  // stream a little later than REST answers, and throttles its drawing).
+  // the moving one's REST positions, or of the positions the stream sent it,
+  // of the last LAG s (the page draws the stream a little later than REST
+  // answers, and throttles its drawing).
   step('the map moves with the objects');
   // The page projects onto the table once the first stats message brings
   // it ((x, z) before): start measuring after that switch, or it reads as motion.

@@ -355,14 +355,13 @@ async function run() {
         const nearest = (list) => list.reduce((x, y) => (Math.abs(got - y) < Math.abs(got - x) ? y : x), Infinity);
         let step = 0;
         for (let i = 1; !sA && i < expected.length; ++i) step = Math.max(step, Math.abs(expected[i] - expected[i - 1]));
-        const fromStream = nearest(sent);
-        const onStream = Math.abs(got - fromStream) <= 0.02;
-        if (onStream) step = 0;
-        const best = onStream ? fromStream : nearest(expected);
-        const err = Math.abs(got - best);
+        const best = nearest(expected), fromStream = nearest(sent);
+        const err = Math.abs(got - best), streamErr = Math.abs(got - fromStream);
         const tolerance = 0.02 + step;
-        if (err - step > worst.err) worst = { err: err - step, a: A.id, b: B.id };
-        check(err <= tolerance, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
+        const onStream = streamErr <= 0.02;
+        const excess = onStream ? streamErr : err - step;
+        if (excess > worst.err) worst = { err: excess, a: A.id, b: B.id };
+        check(onStream || err <= tolerance, `map distance ${A.id}-${B.id} is ${got.toFixed(3)} m; the REST positions' on the ` +
                            `${table ? 'table plane' : '(x, z) plane'} ${sA ? 'is' : 'was at best, over the last 2 s,'} ${best.toFixed(3)} m ` +
                            `(tolerance ${tolerance.toFixed(3)}; ${A.id} ${sA ? 'still' : 'moving'}, ${B.id} still)` +
                            (sA ? '' : `; the stream's ${sent.length} positions of ${A.id} in that time at best ${fromStream.toFixed(3)} m`));

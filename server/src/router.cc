@@ -89,7 +89,9 @@ Status ParseTarget(std::string_view target, std::string& path, std::map<std::str
 void Router::Add(std::string method, std::string pattern, Handler handler) {
   AddWithHeaders(std::move(method), std::move(pattern), [handler = std::move(handler)](const ApiRequest& r) -> Result<Reply> {
     ANCHORING_ASSIGN_OR_RETURN(nlohmann::json body, handler(r));
-    return Reply{std::move(body), {}};
+    Reply reply;
+    reply.body = std::move(body);
+    return reply;
   });
 }
 

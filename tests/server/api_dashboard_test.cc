@@ -280,7 +280,8 @@ TEST_F(CameraTest, CameraMessagesOnlyForClientsThatAsk) {
 TEST(CameraWithoutImagesTest, ASourceOfDetectionsHasNoImage) {
   ServedEngine served("camera_none");
   FakeClock clock{TimeFromSeconds(1'800'000'000.0)};
-  ASSERT_TRUE(served.Start(std::make_unique<ScriptedDetections>(), {}, clock).ok());
+  const pipeline::EngineOptions defaults;
+  ASSERT_TRUE(served.Start(std::make_unique<ScriptedDetections>(), defaults, clock).ok());
   const json error = served.Get("/api/v1/camera.jpg", 503).json()["error"];
   EXPECT_EQ(error["status"], "UNAVAILABLE");
   EXPECT_EQ(error["message"],

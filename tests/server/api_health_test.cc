@@ -37,7 +37,10 @@ class ApiTest : public ::testing::Test {
  protected:
   void SetUp() override {
     sensor::PlaybackOptions playback{*sensor::Rate::Parse("max"), false};
-    auto engine = pipeline::Engine::Open(std::make_unique<FakeRecording>(3), {playback, false}, clock_);
+    pipeline::EngineOptions engine_options;
+    engine_options.playback = playback;
+    engine_options.log_stats = false;
+    auto engine = pipeline::Engine::Open(std::make_unique<FakeRecording>(3), engine_options, clock_);
     ASSERT_TRUE(engine.ok()) << engine.status();
     engine_ = std::move(engine).value();
     ServerOptions options;
@@ -161,7 +164,8 @@ TEST_F(ApiTest, MalformedHttpIs400) {
 // Binding an address that is not this machine's fails with a clear message.
 TEST(ServerStartTest, UnbindableAddressIsUnavailable) {
   SystemClock clock;
-  auto engine = pipeline::Engine::Open(std::make_unique<FakeRecording>(1), {}, clock);
+  const pipeline::EngineOptions defaults;
+  auto engine = pipeline::Engine::Open(std::make_unique<FakeRecording>(1), defaults, clock);
   ASSERT_TRUE(engine.ok());
   ServerOptions options;
   options.bind_address = "not-an-ip";

@@ -13,7 +13,10 @@ namespace {
 constexpr std::size_t kMaxEdges = 1000;
 
 Reply Sourced(nlohmann::json body, affordance::Source source) {
-  return Reply{std::move(body), {{"X-Anchord-Source", affordance::SourceName(source)}}};
+  Reply reply;
+  reply.body = std::move(body);
+  reply.headers = {{"X-Anchord-Source", affordance::SourceName(source)}};
+  return reply;
 }
 
 Result<std::string> RequiredQuery(const ApiRequest& request, const char* name) {

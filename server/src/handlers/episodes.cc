@@ -13,7 +13,11 @@ Result<Reply> PostSentence(const ApiRequest& request, pipeline::Engine& engine) 
   if (!from) return InvalidArgumentError("member 'from' is required").WithDetail("field", "from");
   if (!to) return InvalidArgumentError("member 'to' is required").WithDetail("field", "to");
   ANCHORING_ASSIGN_OR_RETURN(history::EpisodeRecord episode, engine.LabelEpisode(text, *from, *to));
-  return Reply{EpisodeJson(episode), {{"Location", "/api/v1/episodes/" + std::to_string(episode.episode_id)}}, 201};
+  Reply reply;
+  reply.body = EpisodeJson(episode);
+  reply.headers = {{"Location", "/api/v1/episodes/" + std::to_string(episode.episode_id)}};
+  reply.status = 201;
+  return reply;
 }
 
 Result<nlohmann::json> ListEpisodes(const ApiRequest& request, const pipeline::Engine& engine) {

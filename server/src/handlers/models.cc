@@ -84,7 +84,9 @@ Result<Reply> StartTraining(const ApiRequest& request, pipeline::Engine& engine)
     train.max_epochs = m.get<int>();
   }
   ANCHORING_ASSIGN_OR_RETURN(pipeline::JobInfo job, engine.StartTraining(train));
-  Reply reply{JobJson(job), {{"Location", "/api/v1/jobs/" + std::to_string(job.id)}}};
+  Reply reply;
+  reply.body = JobJson(job);
+  reply.headers = {{"Location", "/api/v1/jobs/" + std::to_string(job.id)}};
   reply.status = 202;
   return reply;
 }

@@ -30,10 +30,21 @@ class LogMessage {
   std::ostringstream stream_;
 };
 
+/// Turns the streamed chain into void, for ANCHORING_LOG's conditional.
+struct LogVoidify {
+  void operator&(std::ostream&) {}
+};
+
 }  // namespace anchoring
 
-#define ANCHORING_LOG(level) \
-  if (::anchoring::LogLevel::level < ::anchoring::GetLogLevel()) {} else ::anchoring::LogMessage(::anchoring::LogLevel::level).stream()
+// One expression, not an if/else: `if (x) LOG_WARNING << ...; else ...`
+// binds as written (no dangling else). `&` binds looser than `<<`, so the
+// whole chain is streamed before the message is written, at the end of the
+// full expression.
+#define ANCHORING_LOG(level)                                              \
+  (::anchoring::LogLevel::level < ::anchoring::GetLogLevel())             \
+      ? (void)0                                                           \
+      : ::anchoring::LogVoidify() & ::anchoring::LogMessage(::anchoring::LogLevel::level).stream()
 #define LOG_DEBUG ANCHORING_LOG(kDebug)
 #define LOG_INFO ANCHORING_LOG(kInfo)
 #define LOG_WARNING ANCHORING_LOG(kWarning)

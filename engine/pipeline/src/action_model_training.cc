@@ -29,7 +29,10 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
                   static_cast<unsigned long long>(seed), kept ? "kept" : "left out", elapsed());
     say(line);
   };
-  say("action model: building the data set from the simulated kitchen (about 12 min at first start)");
+  int episodes_wanted = 0;
+  for (const auto& [action, count] : dataset.counts) episodes_wanted += count;
+  say("action model: building the data set from the simulated kitchen, " + std::to_string(episodes_wanted) +
+      " episodes (once; one line per scenario below)");
   ANCHORING_ASSIGN_OR_RETURN(std::vector<ActionEpisode> episodes, BuildActionDataset(dataset));
   std::filesystem::path data_path = path;
   data_path.replace_extension(".dataset.json");

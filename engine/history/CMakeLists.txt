@@ -2,7 +2,7 @@
 # episodes; migrations from schema/sql are compiled in.
 # Depends on: core, anchors (PUBLIC: AnchorDelta in the API); storage (SQLite)
 # and nlohmann-json PRIVATE.
-set(ANCHORING_MIGRATIONS 0001_init.sql 0002_action_events.sql 0003_episodes.sql)
+set(ANCHORING_MIGRATIONS 0001_init.sql 0002_action_events.sql 0003_episodes.sql 0004_category_decided.sql)
 
 # Embed the migrations, so the installed binary needs no source tree.
 set(migrations_cc "${CMAKE_CURRENT_BINARY_DIR}/migrations.cc")

@@ -55,7 +55,7 @@ std::uint64_t SymbolNumber(const std::string& symbol) {
 
 const char* kAnchorColumns =
     "anchor_key, anchor_id, category, confidence, category_distribution, state, confirmed, observations, created, "
-    "last_seen, deleted_at";
+    "last_seen, deleted_at, category_decided";
 
 AnchorRecord ReadAnchor(const Statement& s) {
   AnchorRecord r;
@@ -70,6 +70,7 @@ AnchorRecord ReadAnchor(const Statement& s) {
   r.anchor.created = FromMicros(s.Int(8));
   r.anchor.last_seen = FromMicros(s.Int(9));
   if (!s.IsNull(10)) r.deleted_at = FromMicros(s.Int(10));
+  r.anchor.category_decided = s.Int(11) != 0;
   return r;
 }
 
@@ -107,10 +108,10 @@ struct Store::Impl {
   Status PrepareWriter() {
     ANCHORING_RETURN_IF_ERROR(upsert_anchor.Prepare(writer_db, R"sql(
       INSERT INTO anchors (anchor_id, category, confidence, category_distribution, state, confirmed, observations,
-                           created, last_seen)
-      VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)
+                           created, last_seen, category_decided)
+      VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)
       ON CONFLICT (anchor_id) DO UPDATE SET category = ?2, confidence = ?3, category_distribution = ?4, state = ?5,
-        confirmed = ?6, observations = ?7, last_seen = ?9, deleted_at = NULL
+        confirmed = ?6, observations = ?7, last_seen = ?9, deleted_at = NULL, category_decided = ?10
       RETURNING anchor_key)sql"));
     ANCHORING_RETURN_IF_ERROR(insert_position.Prepare(
         writer_db, "INSERT OR REPLACE INTO positions (anchor_key, t, x, y, z) VALUES (?1, ?2, ?3, ?4, ?5)"));
@@ -141,6 +142,7 @@ struct Store::Impl {
     upsert_anchor.Bind(7, static_cast<std::int64_t>(a.observations));
     upsert_anchor.Bind(8, Micros(a.created));
     upsert_anchor.Bind(9, Micros(a.last_seen));
+    upsert_anchor.Bind(10, static_cast<std::int64_t>(a.category_decided));
     Status status;
     if (upsert_anchor.Step(&status)) anchor_keys[a.anchor_id.value()] = upsert_anchor.Int(0);
     upsert_anchor.Reset();

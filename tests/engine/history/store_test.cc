@@ -149,6 +149,35 @@ TEST_F(StoreTest, KeepsMergesAndRelabels) {
   EventQuery spoon_events;
   spoon_events.anchor_id = AnchorId("wooden-spoon-1");
   EXPECT_EQ(store->Events(spoon_events)->back().event.kind, anchors::EventKind::kRelabel);
+  EXPECT_TRUE(spoon->anchor.category_decided);
+}
+
+// A category that feedback decided stays decided across a restart: the
+// restored ladle is not read back into a wooden spoon by the percepts that
+// the classifier still reads as one.
+TEST_F(StoreTest, RestartKeepsADecidedCategory) {
+  {
+    auto store = OpenStore();
+    Anchorer anchorer(AnchorerOptions{});
+    for (int i = 0; i < 10; ++i)
+      store->Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
+    Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(1.0));
+    ASSERT_TRUE(relabelled.ok()) << relabelled.status();
+    store->Append(std::move(relabelled).value());
+  }  // the destructor commits what is queued
+  auto store = OpenStore();
+  Result<StoredState> state = store->LoadState();
+  ASSERT_TRUE(state.ok()) << state.status();
+  ASSERT_EQ(state->anchors.size(), 1u);
+  EXPECT_TRUE(state->anchors[0].category_decided);
+  Anchorer anchorer(AnchorerOptions{});
+  anchorer.Restore(state->anchors, state->symbol_counters);
+  for (int i = 0; i < 10; ++i)
+    anchorer.Update(At(2 + 0.1 * i, {MakePercept("wooden_spoon", 0.9f, Eigen::Vector3f(0, 0, 1))}));
+  const anchors::Anchor* restored = anchorer.snapshot()->Find(AnchorId("wooden-spoon-1"));
+  ASSERT_NE(restored, nullptr);
+  EXPECT_EQ(restored->category, "ladle");
+  EXPECT_TRUE(restored->category_decided);
 }
 
 // The anchor space as it was: the orange existed at 1 s and was gone at 3.5 s;
@@ -233,7 +262,7 @@ TEST_F(StoreTest, AVersion1DatabaseMigratesKeepingItsEventsAndTakesActionEvents)
   sqlite3_close(db);
   std::unique_ptr<Store> store = OpenStore();
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(store->schema_version(), 3) << "0002 and 0003 (episodes, issue 8)";
+  EXPECT_EQ(store->schema_version(), 4) << "0002, 0003 (episodes, issue 8) and 0004 (category_decided)";
   anchors::AnchorDelta delta;
   delta.stamp = TimeFromSeconds(6);
   anchors::AnchorEvent action;
@@ -264,7 +293,7 @@ TEST_F(StoreTest, EpisodesAreAppendedListedAndFound) {
   {
     std::unique_ptr<Store> store = OpenStore();
     ASSERT_NE(store, nullptr);
-    EXPECT_EQ(store->schema_version(), 3);
+    EXPECT_EQ(store->schema_version(), Migrations().back().first);
     EpisodeRecord slice;
     slice.action = "slice";
     slice.from = TimeFromSeconds(10);

@@ -3,6 +3,8 @@
 #define ANCHORING_CLI_SRC_COMMANDS_H_
 
 #include <boost/program_options.hpp>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +64,12 @@ int RunApiBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);
+
+/// `anchord evaluate`'s --scenarios, in [1, max] (`for_what` names the
+/// evaluation whose bound it is, when it has its own), and --seed; the usage
+/// error's exit code when either is bad (evaluate.cc).
+std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const std::string& for_what, int* scenarios,
+                                    std::uint64_t* seed);
 
 }  // namespace anchoring::cli
 

@@ -167,20 +167,6 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
   return out.str();
 }
 
-// --scenarios, in [1, max] (for_what names the evaluation whose bound it
-// is, when it has its own), and --seed; the usage error's exit code when
-// either is bad.
-std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const std::string& for_what, int* scenarios,
-                                    std::uint64_t* seed) {
-  *scenarios = vm["scenarios"].as<int>();
-  if (*scenarios < 1 || *scenarios > max)
-    return UsageError("evaluate", "--scenarios must be in [1, " + std::to_string(max) + "]" + for_what + ", not " +
-                                      std::to_string(*scenarios));
-  Result<std::uint64_t> parsed = ParseSeed(vm["seed"].as<std::string>());
-  if (!parsed.ok()) return UsageError("evaluate", parsed.status().message());
-  *seed = *parsed;
-  return std::nullopt;
-}
 
 // The built-in classifier, cached in DATA_DIR/models (trained at first use).
 // Returns the exit code when it cannot, having said why.
@@ -357,6 +343,21 @@ int RunClassifierEvaluation(const po::variables_map& vm) {
 }
 
 }  // namespace
+
+// --scenarios, in [1, max] (for_what names the evaluation whose bound it
+// is, when it has its own), and --seed; the usage error's exit code when
+// either is bad.
+std::optional<int> ScenariosAndSeed(const po::variables_map& vm, int max, const std::string& for_what, int* scenarios,
+                                    std::uint64_t* seed) {
+  *scenarios = vm["scenarios"].as<int>();
+  if (*scenarios < 1 || *scenarios > max)
+    return UsageError("evaluate", "--scenarios must be in [1, " + std::to_string(max) + "]" + for_what + ", not " +
+                                      std::to_string(*scenarios));
+  Result<std::uint64_t> parsed = ParseSeed(vm["seed"].as<std::string>());
+  if (!parsed.ok()) return UsageError("evaluate", parsed.status().message());
+  *seed = *parsed;
+  return std::nullopt;
+}
 
 po::options_description EvaluateFlags() {
   po::options_description d;

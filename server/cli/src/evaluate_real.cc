@@ -125,14 +125,10 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
 // The model is the built-in one (cached in the data directory; its
 // scenarios start at seed 1001, unseen here) unless --model-files names one.
 int RunOnlineActionsEvaluation(const po::variables_map& vm) {
-  const int scenarios = vm["scenarios"].as<int>();
-  if (scenarios < 1 || scenarios > 10000)
-    return UsageError("evaluate", "--scenarios must be in [1, 10000], not " + std::to_string(scenarios));
-  Result<std::uint64_t> seed = ParseSeed(vm["seed"].as<std::string>());
-  if (!seed.ok()) return UsageError("evaluate", seed.status().message());
-  const std::string data_dir = DefaultDataDir();
+  int scenarios = 0;
   pipeline::ActionDatasetOptions options;
-  options.first_seed = *seed;
+  if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &scenarios, &options.first_seed)) return *bad;
+  const std::string data_dir = DefaultDataDir();
   options.threads = 2;
   options.counts.clear();
   for (int i = 0; i < scenarios; ++i) ++options.counts[pipeline::ActionClasses()[i % 5]];

@@ -25,14 +25,17 @@
 // A thin edge over pipeline::EvaluateAnchoring, pipeline::EvaluateTracking
 // and pipeline::SimulatedClassifierData.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "anchoring/affordance/feedback.h"
 #include "anchoring/affordance/knowledge_base.h"
@@ -194,6 +197,9 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
   return std::nullopt;
 }
 
+// Scenarios run at once by `evaluate tracking` (the reference machine's cores).
+constexpr int kEvaluationThreads = 2;
+
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;
@@ -216,38 +222,63 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   table << "| scenario | seed | object | category | median drift (mm) | max (mm) | frames lost |\n"
         << "|---|---|---|---|---|---|---|\n";
   int kept = 0, objects = 0;
+  // Each (action, seed) is its own run, on two threads (the reference
+  // machine's cores); the report keeps their order.
+  struct Job {
+    std::string action;
+    std::uint64_t seed = 0;
+    std::optional<Result<pipeline::TrackingEvaluation>> result;
+  };
+  std::vector<Job> jobs;
   for (const std::string& action : actions)
-    for (int i = 0; i < seeds; ++i) {
-      options.scenario = action;
-      options.seed = first_seed + static_cast<std::uint64_t>(i);
-      std::cerr << "tracking: " << action << " seed " << options.seed << " ..." << std::endl;
-      const Result<pipeline::TrackingEvaluation> e = pipeline::EvaluateTracking(options);
-      if (!e.ok()) {
-        std::cerr << "anchord evaluate: " << e.status().message() << "\n";
-        return kExitFailure;
+    for (int i = 0; i < seeds; ++i) jobs.push_back({action, first_seed + static_cast<std::uint64_t>(i), std::nullopt});
+  std::atomic<std::size_t> next{0};
+  std::mutex log_mutex;
+  auto work = [&] {
+    for (std::size_t j; (j = next++) < jobs.size();) {
+      pipeline::TrackingEvaluationOptions run = options;
+      run.scenario = jobs[j].action;
+      run.seed = jobs[j].seed;
+      {
+        const std::lock_guard<std::mutex> lock(log_mutex);
+        std::cerr << "tracking: " << run.scenario << " seed " << run.seed << " ..." << std::endl;
       }
-      Json run{{"scenario", action}, {"seed", options.seed}, {"seconds", Round(e->seconds, 100)}};
-      Json objs = Json::array();
-      for (const pipeline::TrackedObject& o : e->objects) {
-        ++objects;
-        const bool ok = o.kept();
-        kept += ok;
-        objs.push_back({{"object_id", o.object_id},
-                        {"category", o.category},
-                        {"tracked", o.tracked},
-                        {"frames", o.frames},
-                        {"lost_frames", o.lost_frames},
-                        {"relearnt_off_frames", o.relearnt_off_frames},
-                        {"median_error_m", Round(o.median_error_m, 1e5)},
-                        {"max_error_m", Round(o.max_error_m, 1e5)},
-                        {"kept", ok}});
-        table << "| " << action << " | " << options.seed << " | " << o.object_id << " | " << o.category << " | "
-              << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
-              << o.lost_frames << " of " << o.frames << " |\n";
-      }
-      run["objects"] = objs;
-      runs.push_back(run);
+      jobs[j].result = pipeline::EvaluateTracking(run);
     }
+  };
+  {
+    std::vector<std::jthread> workers;
+    for (int t = 0; t < kEvaluationThreads; ++t) workers.emplace_back(work);
+  }
+  for (Job& job : jobs) {
+    const Result<pipeline::TrackingEvaluation>& e = *job.result;
+    const std::string& action = job.action;
+    if (!e.ok()) {
+      std::cerr << "anchord evaluate: " << e.status().message() << "\n";
+      return kExitFailure;
+    }
+    Json run{{"scenario", action}, {"seed", job.seed}, {"seconds", Round(e->seconds, 100)}};
+    Json objs = Json::array();
+    for (const pipeline::TrackedObject& o : e->objects) {
+      ++objects;
+      const bool ok = o.kept();
+      kept += ok;
+      objs.push_back({{"object_id", o.object_id},
+                      {"category", o.category},
+                      {"tracked", o.tracked},
+                      {"frames", o.frames},
+                      {"lost_frames", o.lost_frames},
+                      {"relearnt_off_frames", o.relearnt_off_frames},
+                      {"median_error_m", Round(o.median_error_m, 1e5)},
+                      {"max_error_m", Round(o.max_error_m, 1e5)},
+                      {"kept", ok}});
+      table << "| " << action << " | " << job.seed << " | " << o.object_id << " | " << o.category << " | "
+            << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
+            << o.lost_frames << " of " << o.frames << " |\n";
+    }
+    run["objects"] = objs;
+    runs.push_back(run);
+  }
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
                       {"classifier", classifier}, {"objects", objects}, {"kept", kept}, {"runs", runs}}

@@ -28,6 +28,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -170,7 +171,6 @@ std::string Table(const pipeline::AnchoringEvaluation& e, double match_distance_
   return out.str();
 }
 
-
 // The built-in classifier, cached in DATA_DIR/models (trained at first use).
 // Returns the exit code when it cannot, having said why.
 std::optional<int> BuiltinFromDataDir(const perception::SegmenterOptions& segmenter,
@@ -243,7 +243,11 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
         const std::lock_guard<std::mutex> lock(log_mutex);
         std::cerr << "tracking: " << run.scenario << " seed " << run.seed << " ..." << std::endl;
       }
-      jobs[j].result = pipeline::EvaluateTracking(run);
+      try {
+        jobs[j].result = pipeline::EvaluateTracking(run);
+      } catch (const std::exception& e) {  // a programmer error: reported, as it would be on the main thread
+        jobs[j].result = Result<pipeline::TrackingEvaluation>(InternalError(e.what()));
+      }
     }
   };
   {

@@ -99,8 +99,6 @@ bool IsParticiple(const std::string& w) {
          w == "laid" || w == "left" || w == "ground";
 }
 
-bool IsGerund(const std::string& w) { return w.size() > 4 && w.compare(w.size() - 3, 3, "ing") == 0; }
-
 }  // namespace
 
 Result<ParsedSentence> ParseSentence(const std::string& text, const std::string& field) {

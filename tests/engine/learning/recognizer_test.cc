@@ -194,9 +194,15 @@ TEST(MovingSamplesTest, TheBatchRuleFlagsTheStirAndNotTheStillnessAroundIt) {
   const std::vector<bool> moving = MovingSamples(t, p);
   ASSERT_EQ(moving.size(), t.size());
   for (std::size_t k = 0; k < t.size(); ++k) {
-    if (t[k] < 1.0) EXPECT_FALSE(moving[k]) << t[k];
-    if (t[k] > 1.5 && t[k] < 4.0) EXPECT_TRUE(moving[k]) << t[k];
-    if (t[k] > 5.05) EXPECT_FALSE(moving[k]) << t[k] << ": a second after the last move, still";
+    if (t[k] < 1.0) {
+      EXPECT_FALSE(moving[k]) << t[k];
+    }
+    if (t[k] > 1.5 && t[k] < 4.0) {
+      EXPECT_TRUE(moving[k]) << t[k];
+    }
+    if (t[k] > 5.05) {
+      EXPECT_FALSE(moving[k]) << t[k] << ": a second after the last move, still";
+    }
   }
 }
 

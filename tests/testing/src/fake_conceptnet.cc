@@ -244,8 +244,11 @@ std::string FakeConceptNet::Answer(const std::string& target, int* status) const
     return nlohmann::json{{"@id", target}, {"value", *value}}.dump();
   }
   if (path == "/uri" && get("language") && get("text")) {
+    // The text held, not iterated through the temporary optional (which a
+    // range-for over *get(...) would let die first).
+    const std::string text = *get("text");
     std::string term;
-    for (char c : *get("text")) term += c == ' ' ? '_' : static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (char c : text) term += c == ' ' ? '_' : static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return nlohmann::json{{"@id", "/c/" + *get("language") + "/" + term}}.dump();
   }
   *status = 404;

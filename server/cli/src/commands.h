@@ -65,6 +65,9 @@ int RunApiBench(const po::variables_map& flags);
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);
 
+/// Scenarios `anchord evaluate` runs at once (the reference machine's cores).
+inline constexpr int kEvaluationThreads = 2;
+
 /// `anchord evaluate`'s --scenarios, in [1, max] (`for_what` names the
 /// evaluation whose bound it is, when it has its own), and --seed; the usage
 /// error's exit code when either is bad (evaluate.cc).

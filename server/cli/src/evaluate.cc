@@ -197,9 +197,6 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
   return std::nullopt;
 }
 
-// Scenarios run at once by `evaluate tracking` (the reference machine's cores).
-constexpr int kEvaluationThreads = 2;
-
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;

@@ -129,7 +129,7 @@ int RunOnlineActionsEvaluation(const po::variables_map& vm) {
   pipeline::ActionDatasetOptions options;
   if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &scenarios, &options.first_seed)) return *bad;
   const std::string data_dir = DefaultDataDir();
-  options.threads = 2;
+  options.threads = kEvaluationThreads;
   options.counts.clear();
   for (int i = 0; i < scenarios; ++i) ++options.counts[pipeline::ActionClasses()[i % 5]];
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =

@@ -14,7 +14,7 @@ namespace {
 // A two-class probability vector (stir, other), built as the VectorXf it is
 // (a Vector2f temporary copied into one draws a false -Warray-bounds from
 // GCC 12 in Eigen's vectorised copy).
-Eigen::VectorXf Mean(float stir, float other) {
+Eigen::VectorXf StirOther(float stir, float other) {
   Eigen::VectorXf v(2);
   v << stir, other;
   return v;
@@ -52,7 +52,7 @@ class CountingModel final : public learning::ActionModel {
  private:
   static Eigen::VectorXf Probabilities(int n) {
     const float stir = std::min(0.95f, 0.02f * static_cast<float>(n));
-    return Mean(stir, 1.0f - stir);
+    return StirOther(stir, 1.0f - stir);
   }
 };
 
@@ -133,7 +133,7 @@ learning::PairRecognition FragmentPair() {
   p.a = "nematode-1";
   p.b = "soup-bowl-1";
   p.samples = p.averaged = 12;
-  p.mean = Mean(0.24f, 0.76f);
+  p.mean = StirOther(0.24f, 0.76f);
   p.current = p.mean;
   return p;
 }
@@ -199,7 +199,7 @@ TEST(FeedbackTest, AnUnannouncedOrUnlikelyActionDecidesNothing) {
   early.samples = early.averaged = 2;  // before min_samples
   EXPECT_TRUE(feedback.Update(set, {early}, TimeFromSeconds(6), Identity).empty());
   learning::PairRecognition unsure = FragmentPair();
-  unsure.mean = Mean(0.45f, 0.45f);  // below min_action_probability
+  unsure.mean = StirOther(0.45f, 0.45f);  // below min_action_probability
   EXPECT_TRUE(feedback.Update(set, {unsure}, TimeFromSeconds(6), Identity).empty());
 }
 
@@ -210,7 +210,7 @@ TEST(FeedbackTest, AnAnchorThatDoesNotAffordTheActionTakesItsSecondCategoryThatD
   const anchors::AnchorSet set = Set({fork, Still("soup-bowl-1", "soup_bowl", 0, 3)});
   learning::PairRecognition stir = FragmentPair();
   stir.a = "fork-1";
-  stir.mean = Mean(0.8f, 0.2f);
+  stir.mean = StirOther(0.8f, 0.2f);
   const std::vector<FeedbackDecision> d = feedback.Update(set, {stir}, TimeFromSeconds(3), Identity);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].kind, FeedbackDecision::Kind::kRelabel);
@@ -241,7 +241,7 @@ TEST(FeedbackTest, TheRecognisedActionOverrulesAConfidentMisreading) {
   const anchors::AnchorSet set =
       Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), sure, Still("soup-bowl-1", "soup_bowl", 0, 6)});
   learning::PairRecognition stir = FragmentPair();
-  stir.mean = Mean(0.8f, 0.2f);
+  stir.mean = StirOther(0.8f, 0.2f);
   AnchorFeedback feedback(experienced, CommonSense{});
   const std::vector<FeedbackDecision> d = feedback.Update(set, {stir}, TimeFromSeconds(6), Identity);
   ASSERT_EQ(d.size(), 1u);
@@ -276,7 +276,7 @@ TEST(FeedbackTest, ExperienceDoesNotOverruleForTwoAnchorsOfOneCategory) {
       Set({Moving("wooden-spoon-1", "wooden_spoon", 0, 4), bowl, Still("soup-bowl-1", "soup_bowl", 0, 6)});
   learning::PairRecognition pair = FragmentPair();
   pair.a = "soup-bowl-2";
-  pair.mean = Mean(0.8f, 0.2f);
+  pair.mean = StirOther(0.8f, 0.2f);
   AnchorFeedback feedback(Experienced(), CommonSense{});
   EXPECT_TRUE(feedback.Update(set, {pair}, TimeFromSeconds(6), Identity).empty());
 }
@@ -290,7 +290,7 @@ TEST(FeedbackTest, AFragmentIsWeighedWithEachPartner) {
                                       Still("cup-1", "cup", 0, 6), Still("soup-bowl-1", "soup_bowl", 0, 6)});
   learning::PairRecognition with_cup = FragmentPair();
   with_cup.b = "cup-1";
-  with_cup.mean = Mean(0.8f, 0.2f);
+  with_cup.mean = StirOther(0.8f, 0.2f);
   learning::PairRecognition with_bowl = with_cup;
   with_bowl.b = "soup-bowl-1";
   AnchorFeedback feedback(Experienced(), CommonSense{});

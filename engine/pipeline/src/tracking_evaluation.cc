@@ -29,6 +29,7 @@ struct Followed {
   Eigen::Quaternionf turned_from = Eigen::Quaternionf::Identity();  // the object's true orientation then
   std::uint64_t generation = 0;                      // the track's model generation then
   std::vector<double> errors;
+  DriftedFrames drifted;
   int lost = 0, relearnt_off = 0;
 };
 
@@ -39,6 +40,22 @@ struct Followed {
 bool LearntOn(const std::vector<int>& footprint, const Frame& f, int id) {
   const auto on = std::count_if(footprint.begin(), footprint.end(), [&](int pixel) { return f.truth->labels[pixel] == id; });
   return !footprint.empty() && 2 * static_cast<std::size_t>(on) >= footprint.size();
+}
+
+// Where a drifted track lies (tracking_evaluation.h).
+void CountDrift(const std::vector<int>& footprint, const Frame& f, int id, DriftedFrames& drifted) {
+  if (static_cast<int>(footprint.size()) < kSeenFootprintPixels) {
+    ++drifted.unseen;
+    return;
+  }
+  std::size_t on = 0, hand = 0;
+  for (int pixel : footprint) {
+    on += f.truth->labels[pixel] == id;
+    hand += f.truth->labels[pixel] == FrameTruth::kOccluderLabel;
+  }
+  if (2 * on >= footprint.size()) ++drifted.on_object;
+  else if (2 * hand >= footprint.size()) ++drifted.on_hand;
+  else ++drifted.on_other;
 }
 
 }  // namespace
@@ -111,6 +128,7 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
           table_from_camera.linear().transpose() *
           ((truth[id]->orientation_table * o.turned_from.conjugate()) * o.offset);
       o.errors.push_back((it->position - (truth[id]->position_camera + turned_offset)).norm());
+      if (o.errors.back() > kKeptMedianDriftM) CountDrift(perceiver.Footprint(it->id, f), f, id, o.drifted);
     }
   }
   TrackingEvaluation out;
@@ -127,6 +145,7 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
     t.lost_frames = o.lost;
     t.relearnt_off_frames = o.relearnt_off;
     t.median_error_m = Median(o.errors);
+    t.drifted = o.drifted;
     t.max_error_m = o.errors.empty() ? 0 : *std::max_element(o.errors.begin(), o.errors.end());
     out.objects.push_back(std::move(t));
   }

@@ -16,8 +16,9 @@
 //              slice by default) for N seeds each, from --seed on, through the
 //              Perceiver and scores how the track that first lies on each
 //              object of interest keeps it (pipeline::EvaluateTracking: median
-//              and max drift, frames lost). Prints a Markdown table, or with
-//              --json one object with a "runs" array.
+//              and max drift, frames lost, and where a drifted track lay: on
+//              its object, the hand, something else, or unseen). Prints a
+//              Markdown table, or with --json one object with a "runs" array.
 //   classifier (issue 4) the built-in classifier on clusters the segmenter
 //              cuts from N scenarios it was not trained on (10 frames each,
 //              seeds from --seed on), labelled by the truth: accuracy, and per
@@ -219,6 +220,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   table << "| scenario | seed | object | category | median drift (mm) | max (mm) | frames lost |\n"
         << "|---|---|---|---|---|---|---|\n";
   int kept = 0, objects = 0;
+  pipeline::DriftedFrames drifted;
   // Each (action, seed) is its own run, on two threads (the reference
   // machine's cores); the report keeps their order.
   struct Job {
@@ -264,6 +266,10 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
       ++objects;
       const bool ok = o.kept();
       kept += ok;
+      drifted.on_object += o.drifted.on_object;
+      drifted.on_hand += o.drifted.on_hand;
+      drifted.on_other += o.drifted.on_other;
+      drifted.unseen += o.drifted.unseen;
       objs.push_back({{"object_id", o.object_id},
                       {"category", o.category},
                       {"tracked", o.tracked},
@@ -272,6 +278,10 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                       {"relearnt_off_frames", o.relearnt_off_frames},
                       {"median_error_m", Round(o.median_error_m, 1e5)},
                       {"max_error_m", Round(o.max_error_m, 1e5)},
+                      {"drifted_frames", {{"on_object", o.drifted.on_object},
+                                          {"on_hand", o.drifted.on_hand},
+                                          {"on_other", o.drifted.on_other},
+                                          {"unseen", o.drifted.unseen}}},
                       {"kept", ok}});
       table << "| " << action << " | " << job.seed << " | " << o.object_id << " | " << o.category << " | "
             << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
@@ -282,12 +292,20 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   }
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
-                      {"classifier", classifier}, {"objects", objects}, {"kept", kept}, {"runs", runs}}
+                      {"classifier", classifier}, {"objects", objects}, {"kept", kept},
+                      {"drifted_frames", {{"on_object", drifted.on_object},
+                                          {"on_hand", drifted.on_hand},
+                                          {"on_other", drifted.on_other},
+                                          {"unseen", drifted.unseen}}},
+                      {"runs", runs}}
                      .dump()
               << "\n";
   } else {
     std::cout << table.str() << "\nKept (never lost, median drift <= " << pipeline::kKeptMedianDriftM * 1000
-              << " mm): " << kept << " of " << objects << " objects.\n";
+              << " mm): " << kept << " of " << objects << " objects.\n"
+              << "Frames drifted over " << pipeline::kKeptMedianDriftM * 1000 << " mm, by where the track lay: "
+              << "on its object " << drifted.on_object << ", on the hand " << drifted.on_hand << ", on something else "
+              << drifted.on_other << ", unseen " << drifted.unseen << ".\n";
   }
   return kExitOk;
 }

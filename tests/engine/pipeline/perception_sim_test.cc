@@ -164,7 +164,14 @@ void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>&
       ASSERT_GT(o.scored_frames, 0) << name;
       std::cout << name << ": " << o.frames << " frames, median track error " << o.median_error_m * 1000
                 << " mm, max " << o.max_error_m * 1000 << " mm, frames lost " << o.lost_frames
-                << " (re-learnt off the object " << o.relearnt_off_frames << ")\n";
+                << " (re-learnt off the object " << o.relearnt_off_frames << "); drifted on the object "
+                << o.drifted.on_object << ", on the hand " << o.drifted.on_hand << ", elsewhere " << o.drifted.on_other
+                << ", unseen " << o.drifted.unseen << "\n";
+      // Every drifted frame is counted once: with the median over the
+      // threshold, at least the upper half of the scored frames drifted.
+      EXPECT_EQ(o.median_error_m > pipeline::kKeptMedianDriftM,
+                o.drifted.total() >= o.scored_frames - o.scored_frames / 2)
+          << name << ": " << o.drifted.total() << " drifted of " << o.scored_frames;
       if (!kept.count(o.category)) continue;
       EXPECT_EQ(o.lost_frames, 0) << name;
       EXPECT_LE(o.median_error_m, pipeline::kKeptMedianDriftM) << name;

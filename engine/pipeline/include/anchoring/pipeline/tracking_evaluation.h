@@ -17,6 +17,12 @@
 // that re-learns from a part of the object, the head of a spoon whose handle
 // is in the hand's cluster, has not: it follows that part's point from then.)
 //
+// Where a track that drifted lies: each scored frame whose error exceeds
+// kKeptMedianDriftM is counted by what at least half of the track's footprint
+// (TrackerPool::Footprint) truly is then: the object (it follows it, off the
+// point it should), the hand and arm, something else (another object, the
+// table), or nothing (fewer than kSeenFootprintPixels: it only predicts).
+//
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes
 // (about 10 s a scenario on the reference machine).
@@ -49,6 +55,15 @@ struct TrackingEvaluationOptions {
 /// much (median).
 constexpr double kKeptMedianDriftM = 0.015;
 
+/// A drifted track with a smaller footprint than this is "unseen".
+constexpr int kSeenFootprintPixels = 10;
+
+/// Scored frames whose error exceeds kKeptMedianDriftM, by where the track lies.
+struct DriftedFrames {
+  int on_object = 0, on_hand = 0, on_other = 0, unseen = 0;
+  int total() const { return on_object + on_hand + on_other + unseen; }
+};
+
 struct TrackedObject {
   int object_id = 0;
   std::string category;
@@ -57,6 +72,7 @@ struct TrackedObject {
   int lost_frames = 0;       // frames without its track, or with its track re-learnt off the object
   int relearnt_off_frames = 0;  // of those, the frames its track had re-learnt off the object
   double median_error_m = 0, max_error_m = 0;
+  DriftedFrames drifted;
   bool tracked = false;      // a track ever lay on it
   bool kept() const { return tracked && lost_frames == 0 && median_error_m <= kKeptMedianDriftM; }
 };

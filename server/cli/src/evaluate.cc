@@ -274,6 +274,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                       {"category", o.category},
                       {"tracked", o.tracked},
                       {"frames", o.frames},
+                      {"scored_frames", o.scored_frames},
                       {"lost_frames", o.lost_frames},
                       {"relearnt_off_frames", o.relearnt_off_frames},
                       {"median_error_m", Round(o.median_error_m, 1e5)},

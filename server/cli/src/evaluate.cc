@@ -198,6 +198,10 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
   return std::nullopt;
 }
 
+Json DriftJson(const pipeline::DriftedFrames& d) {
+  return {{"on_object", d.on_object}, {"on_hand", d.on_hand}, {"on_other", d.on_other}, {"unseen", d.unseen}};
+}
+
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;
@@ -266,10 +270,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
       ++objects;
       const bool ok = o.kept();
       kept += ok;
-      drifted.on_object += o.drifted.on_object;
-      drifted.on_hand += o.drifted.on_hand;
-      drifted.on_other += o.drifted.on_other;
-      drifted.unseen += o.drifted.unseen;
+      drifted += o.drifted;
       objs.push_back({{"object_id", o.object_id},
                       {"category", o.category},
                       {"tracked", o.tracked},
@@ -279,10 +280,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                       {"relearnt_off_frames", o.relearnt_off_frames},
                       {"median_error_m", Round(o.median_error_m, 1e5)},
                       {"max_error_m", Round(o.max_error_m, 1e5)},
-                      {"drifted_frames", {{"on_object", o.drifted.on_object},
-                                          {"on_hand", o.drifted.on_hand},
-                                          {"on_other", o.drifted.on_other},
-                                          {"unseen", o.drifted.unseen}}},
+                      {"drifted_frames", DriftJson(o.drifted)},
                       {"kept", ok}});
       table << "| " << action << " | " << job.seed << " | " << o.object_id << " | " << o.category << " | "
             << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
@@ -294,10 +292,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
                       {"classifier", classifier}, {"objects", objects}, {"kept", kept},
-                      {"drifted_frames", {{"on_object", drifted.on_object},
-                                          {"on_hand", drifted.on_hand},
-                                          {"on_other", drifted.on_other},
-                                          {"unseen", drifted.unseen}}},
+                      {"drifted_frames", DriftJson(drifted)},
                       {"runs", runs}}
                      .dump()
               << "\n";

@@ -62,6 +62,10 @@ constexpr int kSeenFootprintPixels = 10;
 struct DriftedFrames {
   int on_object = 0, on_hand = 0, on_other = 0, unseen = 0;
   int total() const { return on_object + on_hand + on_other + unseen; }
+  DriftedFrames& operator+=(const DriftedFrames& o) {
+    on_object += o.on_object, on_hand += o.on_hand, on_other += o.on_other, unseen += o.unseen;
+    return *this;
+  }
 };
 
 struct TrackedObject {

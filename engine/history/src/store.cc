@@ -410,6 +410,43 @@ Status AttachPosition(const Database& db, std::int64_t anchor_key, Time t, Ancho
   return status;
 }
 
+// Replaces r.anchor's category and confidence by their values at t (the
+// last change at or before t in `attribute_values`), and says whether its
+// category had been decided by then (a relabel of it, or a merge into it,
+// by t: only those decide one). Without a value recorded by
+// t, the current ones stay.
+Status AttachStaticAt(const Database& db, std::int64_t anchor_key, Time t, AnchorRecord& r) {
+  for (const char* attribute : {"category", "confidence"}) {
+    Statement s;
+    ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT value FROM attribute_values WHERE anchor_key = ?1 AND "
+                                            "attribute = ?2 AND t <= ?3 ORDER BY t DESC LIMIT 1"));
+    s.Bind(1, anchor_key);
+    s.Bind(2, std::string_view(attribute));
+    s.Bind(3, Micros(t));
+    Status status;
+    if (s.Step(&status)) {
+      if (attribute == std::string_view("category")) {
+        r.anchor.category = s.Text(0);
+      } else {
+        try {
+          r.anchor.confidence = std::stod(s.Text(0));
+        } catch (...) {  // written by RecordStatic from a double: not expected
+        }
+      }
+    }
+    ANCHORING_RETURN_IF_ERROR(status);
+  }
+  if (!r.anchor.category_decided) return OkStatus();
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT 1 FROM events WHERE t <= ?2 AND ((kind = 'relabel' AND anchor_id = ?1) "
+                                          "OR (kind = 'merge' AND json_extract(details, '$.into') = ?1)) LIMIT 1"));
+  s.Bind(1, r.anchor.anchor_id.value());
+  s.Bind(2, Micros(t));
+  Status status;
+  r.anchor.category_decided = s.Step(&status);
+  return status;
+}
+
 }  // namespace
 
 Result<std::vector<AnchorRecord>> Store::AnchorsAt(Time t, const std::optional<std::string>& category) const {
@@ -418,13 +455,16 @@ Result<std::vector<AnchorRecord>> Store::AnchorsAt(Time t, const std::optional<s
   ANCHORING_RETURN_IF_ERROR(s.Prepare(
       impl_->reader_db, std::string("SELECT ") + kAnchorColumns +
                             " FROM anchors WHERE created <= ?1 AND (deleted_at IS NULL OR deleted_at > ?1)" +
-                            (category ? " AND category = ?2" : "") + " ORDER BY anchor_id"));
+                            " ORDER BY anchor_id"));
   s.Bind(1, Micros(t));
-  if (category) s.Bind(2, *category);
   std::vector<AnchorRecord> out;
   Status status;
   while (s.Step(&status)) {
     AnchorRecord r = ReadAnchor(s);
+    // Its static attributes as they were then: a category that feedback
+    // changed later is not the one it had at t.
+    ANCHORING_RETURN_IF_ERROR(AttachStaticAt(impl_->reader_db, s.Int(0), t, r));
+    if (category && r.anchor.category != *category) continue;
     // The state at t: the last acquire / reacquire / lost event up to t.
     Statement state;
     ANCHORING_RETURN_IF_ERROR(state.Prepare(impl_->reader_db,

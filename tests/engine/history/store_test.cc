@@ -203,6 +203,37 @@ TEST_F(StoreTest, AnswersTheAnchorSpaceAtAPastTime) {
   EXPECT_EQ(store->AnchorsAt(T(1.0), std::string("orange"))->size(), 1u);
 }
 
+// The anchor space at a past time has the categories it had then: a spoon
+// that feedback relabelled a ladle at 1 s was a wooden spoon at 0.5 s, not
+// yet decided, and the category filter asks for that one.
+TEST_F(StoreTest, AnswersTheCategoryAnAnchorHadThen) {
+  auto store = OpenStore();
+  Anchorer anchorer(AnchorerOptions{});
+  for (int i = 0; i < 10; ++i)
+    store->Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
+  Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(1.0));
+  ASSERT_TRUE(relabelled.ok()) << relabelled.status();
+  store->Append(std::move(relabelled).value());
+  ASSERT_TRUE(store->Flush().ok());
+
+  Result<std::vector<AnchorRecord>> before = store->AnchorsAt(T(0.5));
+  ASSERT_TRUE(before.ok()) << before.status();
+  ASSERT_EQ(before->size(), 1u);
+  EXPECT_EQ((*before)[0].anchor.category, "wooden_spoon");
+  EXPECT_NEAR((*before)[0].anchor.confidence, 0.8, 0.02);
+  EXPECT_FALSE((*before)[0].anchor.category_decided);
+  Result<std::vector<AnchorRecord>> after = store->AnchorsAt(T(1.5));
+  ASSERT_TRUE(after.ok()) << after.status();
+  ASSERT_EQ(after->size(), 1u);
+  EXPECT_EQ((*after)[0].anchor.category, "ladle");
+  EXPECT_TRUE((*after)[0].anchor.category_decided);
+
+  EXPECT_EQ(store->AnchorsAt(T(0.5), std::string("wooden_spoon"))->size(), 1u);
+  EXPECT_TRUE(store->AnchorsAt(T(0.5), std::string("ladle"))->empty());
+  EXPECT_TRUE(store->AnchorsAt(T(1.5), std::string("wooden_spoon"))->empty());
+  EXPECT_EQ(store->AnchorsAt(T(1.5), std::string("ladle"))->size(), 1u);
+}
+
 // A restarted daemon continues where it stopped: anchors and counters survive,
 // so the next orange is orange-2, and the mug comes back as coffee-mug-1.
 TEST_F(StoreTest, RestartContinuesAnchorsAndSymbols) {

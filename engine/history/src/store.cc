@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <condition_variable>
+#include <cstdlib>
 #include <deque>
 #include <mutex>
 #include <thread>
@@ -410,31 +411,38 @@ Status AttachPosition(const Database& db, std::int64_t anchor_key, Time t, Ancho
   return status;
 }
 
-// Replaces r.anchor's category and confidence by their values at t (the
-// last change at or before t in `attribute_values`), and says whether its
-// category had been decided by then (a relabel of it, or a merge into it,
-// by t: only those decide one). Without a value recorded by
-// t, the current ones stay.
+// The last value of a static attribute ("category", "confidence") at or
+// before t; none when it had none recorded by then.
+Result<std::optional<std::string>> StaticAt(const Database& db, std::int64_t anchor_key, std::string_view attribute,
+                                            Time t) {
+  Statement s;
+  ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT value FROM attribute_values WHERE anchor_key = ?1 AND "
+                                          "attribute = ?2 AND t <= ?3 ORDER BY t DESC LIMIT 1"));
+  s.Bind(1, anchor_key);
+  s.Bind(2, attribute);
+  s.Bind(3, Micros(t));
+  Status status;
+  std::optional<std::string> value;
+  if (s.Step(&status)) value = s.Text(0);
+  ANCHORING_RETURN_IF_ERROR(status);
+  return value;
+}
+
+// Gives r.anchor the category and confidence it had at t (where none was
+// recorded by then, the current ones stay), and says whether its category
+// had been decided by then: only a relabel of it, or a merge into it,
+// decides one.
 Status AttachStaticAt(const Database& db, std::int64_t anchor_key, Time t, AnchorRecord& r) {
-  for (const char* attribute : {"category", "confidence"}) {
-    Statement s;
-    ANCHORING_RETURN_IF_ERROR(s.Prepare(db, "SELECT value FROM attribute_values WHERE anchor_key = ?1 AND "
-                                            "attribute = ?2 AND t <= ?3 ORDER BY t DESC LIMIT 1"));
-    s.Bind(1, anchor_key);
-    s.Bind(2, std::string_view(attribute));
-    s.Bind(3, Micros(t));
-    Status status;
-    if (s.Step(&status)) {
-      if (attribute == std::string_view("category")) {
-        r.anchor.category = s.Text(0);
-      } else {
-        try {
-          r.anchor.confidence = std::stod(s.Text(0));
-        } catch (...) {  // written by RecordStatic from a double: not expected
-        }
-      }
-    }
-    ANCHORING_RETURN_IF_ERROR(status);
+  ANCHORING_ASSIGN_OR_RETURN(std::optional<std::string> category, StaticAt(db, anchor_key, "category", t));
+  if (category) r.anchor.category = std::move(*category);
+  ANCHORING_ASSIGN_OR_RETURN(std::optional<std::string> confidence, StaticAt(db, anchor_key, "confidence", t));
+  if (confidence) {
+    char* end = nullptr;
+    const double value = std::strtod(confidence->c_str(), &end);
+    if (end == confidence->c_str() || *end != '\0')
+      return InternalError("history: anchor '" + r.anchor.anchor_id.value() + "' has confidence '" + *confidence +
+                           "', not a number");
+    r.anchor.confidence = value;
   }
   if (!r.anchor.category_decided) return OkStatus();
   Statement s;

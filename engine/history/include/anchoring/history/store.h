@@ -119,10 +119,10 @@ class Store {
   Status Flush();
 
   /// The anchors that existed at time t (created <= t, not deleted by t), each
-  /// with its last position sample at or before t, its category and
-  /// confidence as they were at t (the category filter is on that one) and
-  /// its state then. Its category distribution and `confirmed` are the
-  /// current ones. The category filter is optional.
+  /// with its last position sample at or before t, its state, category and
+  /// confidence as they were at t (the optional category filter is on that
+  /// one), and whether its category had been decided by then. Its category
+  /// distribution and `confirmed` are the current ones.
   Result<std::vector<AnchorRecord>> AnchorsAt(Time t, const std::optional<std::string>& category = std::nullopt) const;
   /// Every anchor not deleted, now (after the committed deltas).
   Result<std::vector<AnchorRecord>> CurrentAnchors() const;

@@ -152,6 +152,16 @@ TEST_F(StoreTest, KeepsMergesAndRelabels) {
   EXPECT_TRUE(spoon->anchor.category_decided);
 }
 
+// A wooden spoon seen for a second (10 frames, 0.8), that feedback relabels
+// a ladle at 1 s.
+void RecordRelabelledSpoon(Anchorer& anchorer, Store& store) {
+  for (int i = 0; i < 10; ++i)
+    store.Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
+  Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(1.0));
+  ASSERT_TRUE(relabelled.ok()) << relabelled.status();
+  store.Append(std::move(relabelled).value());
+}
+
 // A category that feedback decided stays decided across a restart: the
 // restored ladle is not read back into a wooden spoon by the percepts that
 // the classifier still reads as one.
@@ -159,11 +169,7 @@ TEST_F(StoreTest, RestartKeepsADecidedCategory) {
   {
     auto store = OpenStore();
     Anchorer anchorer(AnchorerOptions{});
-    for (int i = 0; i < 10; ++i)
-      store->Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
-    Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(1.0));
-    ASSERT_TRUE(relabelled.ok()) << relabelled.status();
-    store->Append(std::move(relabelled).value());
+    RecordRelabelledSpoon(anchorer, *store);
   }  // the destructor commits what is queued
   auto store = OpenStore();
   Result<StoredState> state = store->LoadState();
@@ -209,11 +215,7 @@ TEST_F(StoreTest, AnswersTheAnchorSpaceAtAPastTime) {
 TEST_F(StoreTest, AnswersTheCategoryAnAnchorHadThen) {
   auto store = OpenStore();
   Anchorer anchorer(AnchorerOptions{});
-  for (int i = 0; i < 10; ++i)
-    store->Append(anchorer.Update(At(0.1 * i, {MakePercept("wooden_spoon", 0.8f, Eigen::Vector3f(0, 0, 1))})));
-  Result<anchors::AnchorDelta> relabelled = anchorer.Relabel(AnchorId("wooden-spoon-1"), "ladle", T(1.0));
-  ASSERT_TRUE(relabelled.ok()) << relabelled.status();
-  store->Append(std::move(relabelled).value());
+  RecordRelabelledSpoon(anchorer, *store);
   ASSERT_TRUE(store->Flush().ok());
 
   Result<std::vector<AnchorRecord>> before = store->AnchorsAt(T(0.5));

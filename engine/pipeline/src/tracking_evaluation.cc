@@ -33,28 +33,23 @@ struct Followed {
   int lost = 0, relearnt_off = 0;
 };
 
+// Whether at least half of a (non-empty) footprint truly is `label`.
+bool Mostly(const std::vector<int>& footprint, const Frame& f, int label) {
+  const auto on = std::count_if(footprint.begin(), footprint.end(), [&](int pixel) { return f.truth->labels[pixel] == label; });
+  return !footprint.empty() && 2 * static_cast<std::size_t>(on) >= footprint.size();
+}
+
 // Whether a track that re-learnt its model learnt it from the object: at
 // least half of what its model explains now (its footprint) is the object's.
 // A part of the object counts (the head of a spoon whose handle is in the
 // hand's cluster); the hand holding it, or another object, does not.
-bool LearntOn(const std::vector<int>& footprint, const Frame& f, int id) {
-  const auto on = std::count_if(footprint.begin(), footprint.end(), [&](int pixel) { return f.truth->labels[pixel] == id; });
-  return !footprint.empty() && 2 * static_cast<std::size_t>(on) >= footprint.size();
-}
+bool LearntOn(const std::vector<int>& footprint, const Frame& f, int id) { return Mostly(footprint, f, id); }
 
 // Where a drifted track lies (tracking_evaluation.h).
 void CountDrift(const std::vector<int>& footprint, const Frame& f, int id, DriftedFrames& drifted) {
-  if (static_cast<int>(footprint.size()) < kSeenFootprintPixels) {
-    ++drifted.unseen;
-    return;
-  }
-  std::size_t on = 0, hand = 0;
-  for (int pixel : footprint) {
-    on += f.truth->labels[pixel] == id;
-    hand += f.truth->labels[pixel] == FrameTruth::kOccluderLabel;
-  }
-  if (2 * on >= footprint.size()) ++drifted.on_object;
-  else if (2 * hand >= footprint.size()) ++drifted.on_hand;
+  if (static_cast<int>(footprint.size()) < kSeenFootprintPixels) ++drifted.unseen;
+  else if (Mostly(footprint, f, id)) ++drifted.on_object;
+  else if (Mostly(footprint, f, FrameTruth::kOccluderLabel)) ++drifted.on_hand;
   else ++drifted.on_other;
 }
 

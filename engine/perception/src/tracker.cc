@@ -109,8 +109,18 @@ class Table {
   float min_height_, band_;
 };
 
-Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame, const TrackerOptions& o,
+// The frame as the likelihood reads it, prepared once per Update: each
+// pixel's chromaticity, and its point with the bare table taken out (NaN),
+// for the search about a model point's pixel.
+struct Observed {
+  const Frame& frame;
+  const std::vector<Eigen::Vector2f>& chroma;
+  const std::vector<Eigen::Vector3f>& objects;
+};
+
+Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& seen, const TrackerOptions& o,
               const Table& table) {
+  const Frame& frame = seen.frame;
   Score s;
   const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
@@ -122,14 +132,16 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
   // depth alone, and must not keep its track alive.
   const float inlier_d2 = 4.0f * o.distance_sigma_m * o.distance_sigma_m;
   const float inlier_c2 = 4.0f * o.color_sigma * o.color_sigma;
+  const int radius = o.search_radius_px;
   for (std::size_t i = 0; i < f.model.size(); ++i) {
     const Eigen::Vector3f p = pose.t + rotation * f.model[i];
     if (!(p.z() > 0.05f)) {
       s.cost += kNeutralCost;
       continue;
     }
-    if (table.Into(p)) {  // in or under the table: not a pose it can have
+    if (table.Into(p)) {  // in or under the table: not a pose it can have (and no hidden one)
       s.cost += 2 * kTruncation;
+      ++s.visible;
       ++s.contradicting;
       continue;
     }
@@ -151,14 +163,41 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Frame& frame
       continue;
     }
     ++s.visible;
-    if (table.Bare(obs)) {
+    // The best match within `radius` pixels of the projection: a thin
+    // object seen edge-on, or a pose a pixel off, still finds its surface
+    // beside the pixel it projects to (the bare table is none).
+    const bool bare = table.Bare(obs);
+    float d2 = std::numeric_limits<float>::infinity(), c2 = d2, best = 2 * kTruncation;
+    bool found = !bare;  // an observation that is not the bare table
+    if (!bare) {
+      d2 = (obs - p).squaredNorm();
+      c2 = (seen.chroma[pixel] - f.chroma[i]).squaredNorm();
+      best = std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
+    }
+    if (radius > 0) {
+      const int u0 = std::max(0, u - radius), u1 = std::min(frame.width - 1, u + radius);
+      for (int vv = std::max(0, v - radius); vv <= std::min(frame.height - 1, v + radius); ++vv)
+        for (int uu = u0; uu <= u1; ++uu) {
+          const std::size_t q = static_cast<std::size_t>(vv) * frame.width + uu;
+          const float dd = (seen.objects[q] - p).squaredNorm();
+          const float cost_d = std::min(dd * inv_d2, kTruncation);
+          if (!(cost_d < best)) continue;  // also NaN: no point, or the bare table
+          const float cc = (seen.chroma[q] - f.chroma[i]).squaredNorm();
+          const float c = cost_d + std::min(cc * inv_c2, kTruncation);
+          if (c < best) {
+            best = c;
+            d2 = dd;
+            c2 = cc;
+            found = true;
+          }
+        }
+    }
+    if (!found) {  // the bare table where the object should be
       s.cost += 2 * kTruncation;
       ++s.contradicting;
       continue;
     }
-    const float d2 = (obs - p).squaredNorm();
-    const float c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
-    s.cost += std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
+    s.cost += best;
     if (d2 < inlier_d2 && c2 < inlier_c2) ++s.inliers;
     else if (obs.z() >= p.z() - 2.0f * o.distance_sigma_m) ++s.contradicting;  // not a finger on top of it
   }
@@ -206,8 +245,10 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
 }  // namespace
 
 TrackerPool::TrackerPool(TrackerOptions options) : options_(options) {
-  ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0, options_.particles,
-                         options_.model_points);
+  ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0 && options_.annealing_layers > 0 &&
+                             options_.search_radius_px >= 0,
+                         options_.particles, options_.model_points, options_.annealing_layers,
+                         options_.search_radius_px);
 }
 
 TrackerPool::~TrackerPool() = default;
@@ -270,6 +311,19 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   if (!frame.organized()) return;
   table_plane_ = table_plane;
   const Table table(table_plane_, options_);
+  if (!filters_.empty()) {
+    chroma_.resize(frame.colors.size());
+    for (std::size_t i = 0; i < frame.colors.size(); ++i) chroma_[i] = Chroma(frame.colors[i]);
+    if (options_.search_radius_px > 0) {
+      objects_.resize(frame.points.size());
+      const Eigen::Vector3f none = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+      for (std::size_t i = 0; i < frame.points.size(); ++i) {
+        const Eigen::Vector3f& p = frame.points[i];
+        objects_[i] = std::isfinite(p.z()) && !table.Bare(p) ? p : none;
+      }
+    }
+  }
+  const Observed seen{frame, chroma_, objects_};
   const int n = options_.particles;
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   for (Filter& f : filters_) {
@@ -283,7 +337,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     f.state.held = false;
     if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
       const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
-      const Score here = ScoreAt(f, rest, frame, options_, table);
+      const Score here = ScoreAt(f, rest, seen, options_, table);
       if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting)) {
         f.state.held = true;
         f.state.position = rest.t;
@@ -301,7 +355,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       f.state.still_frames = 0;  // it moves: track it
       f.still_sum.setZero();
     }
-    const Score at_prediction = ScoreAt(f, predicted, frame, options_, table);
+    const Score at_prediction = ScoreAt(f, predicted, seen, options_, table);
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
     if (visible_fraction < options_.min_visible_fraction) {
@@ -324,51 +378,72 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       p.t += f.state.velocity +
              options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
       if (rotation_sigma > 0)
-        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng),
-                                                            Gaussian(f.rng))) *
+        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
                turn * p.q)
                   .normalized();
     }
-    // Weigh. The temperature keeps ~30 points' worth of sharpness whatever the
-    // model size, so that the weights do not collapse onto one particle.
+    // Weigh and resample, annealed (Deutscher, Blake and Reid 2000): the
+    // first layers weigh at a higher temperature and each next one searches
+    // about the survivors with a narrower walk, so that a fast turn (a
+    // stirred spoon turns 0.15-0.27 rad a frame) is found and then fitted.
+    // The last layer's temperature keeps ~30 points' worth of sharpness
+    // whatever the model size, so that the weights do not collapse onto one
+    // particle; its weighted mean is the estimate.
     const float temperature = std::max(1.0f, model_size / 30.0f);
-    float best = -std::numeric_limits<float>::infinity();
-    int best_index = 0;
-    for (int i = 0; i < n; ++i) {
-      f.log_weights[i] = -0.5f * ScoreAt(f, f.particles[i], frame, options_, table).cost / temperature;
-      if (f.log_weights[i] > best) {
-        best = f.log_weights[i];
-        best_index = i;
-      }
-    }
     std::vector<float> w(n);
-    double total = 0;
-    for (int i = 0; i < n; ++i) total += (w[i] = std::exp(f.log_weights[i] - best));
-    // The weighted mean pose; quaternions are averaged on the best one's
-    // hemisphere (a good approximation for a concentrated cloud).
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    Eigen::Vector4d mean_q = Eigen::Vector4d::Zero();
-    const Eigen::Quaternionf& reference = f.particles[best_index].q;
-    for (int i = 0; i < n; ++i) {
-      const double wi = w[i] / total;
-      mean += wi * f.particles[i].t.cast<double>();
-      const float sign = f.particles[i].q.dot(reference) < 0 ? -1.0f : 1.0f;
-      mean_q += wi * (sign * f.particles[i].q.coeffs()).cast<double>();
+    for (int layer = 0; layer < options_.annealing_layers; ++layer) {
+      const int above_last = options_.annealing_layers - 1 - layer;
+      if (layer > 0) {  // a narrower walk about the survivors
+        const float scale = std::pow(options_.annealing_walk_ratio, static_cast<float>(layer));
+        for (Pose& p : f.particles) {
+          p.t += scale * options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
+          if (rotation_sigma > 0)
+            p.q = (ExpRotation(scale * rotation_sigma *
+                               Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
+                   p.q)
+                      .normalized();
+        }
+      }
+      const float layer_temperature =
+          temperature * std::pow(options_.annealing_temperature_ratio, static_cast<float>(above_last));
+      float best = -std::numeric_limits<float>::infinity();
+      int best_index = 0;
+      for (int i = 0; i < n; ++i) {
+        f.log_weights[i] = -0.5f * ScoreAt(f, f.particles[i], seen, options_, table).cost / layer_temperature;
+        if (f.log_weights[i] > best) {
+          best = f.log_weights[i];
+          best_index = i;
+        }
+      }
+      double total = 0;
+      for (int i = 0; i < n; ++i) total += (w[i] = std::exp(f.log_weights[i] - best));
+      if (above_last == 0) {
+        // The weighted mean pose; quaternions are averaged on the best one's
+        // hemisphere (a good approximation for a concentrated cloud).
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        Eigen::Vector4d mean_q = Eigen::Vector4d::Zero();
+        const Eigen::Quaternionf& reference = f.particles[best_index].q;
+        for (int i = 0; i < n; ++i) {
+          const double wi = w[i] / total;
+          mean += wi * f.particles[i].t.cast<double>();
+          const float sign = f.particles[i].q.dot(reference) < 0 ? -1.0f : 1.0f;
+          mean_q += wi * (sign * f.particles[i].q.coeffs()).cast<double>();
+        }
+        f.state.position = mean.cast<float>();
+        f.orientation = Eigen::Quaternionf(mean_q.cast<float>().normalized());
+      }
+      // Systematic resampling.
+      std::vector<Pose> resampled(n);
+      const double step = total / n;
+      double target = Uniform(f.rng) * step, cumulative = w[0];
+      for (int i = 0, j = 0; i < n; ++i) {
+        while (cumulative < target && j + 1 < n) cumulative += w[++j];
+        resampled[i] = f.particles[j];
+        target += step;
+      }
+      f.particles.swap(resampled);
     }
-    f.state.position = mean.cast<float>();
-    f.orientation = Eigen::Quaternionf(mean_q.cast<float>().normalized());
-    // Systematic resampling.
-    std::vector<Pose> resampled(n);
-    const double step = total / n;
-    double target = Uniform(f.rng) * step, cumulative = w[0];
-    for (int i = 0, j = 0; i < n; ++i) {
-      while (cumulative < target && j + 1 < n) cumulative += w[++j];
-      resampled[i] = f.particles[j];
-      target += step;
-    }
-    f.particles.swap(resampled);
-
-    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, frame, options_, table);
+    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, seen, options_, table);
     RecordEvidence(f.state, at_estimate, model_size, options_);
     // Still: the estimate stays within still_radius_m of its mean since it
     // has been still (the filter's own jitter is a few millimetres a frame).

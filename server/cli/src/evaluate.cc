@@ -43,6 +43,7 @@
 #include "anchoring/affordance/knowledge_base.h"
 #include "anchoring/core/ground_truth.h"
 #include "anchoring/perception/builtin_classifier.h"
+#include "anchoring/perception/tracker.h"
 #include "anchoring/pipeline/classifier_training.h"
 #include "anchoring/pipeline/evaluation.h"
 #include "anchoring/pipeline/tracking_evaluation.h"
@@ -202,6 +203,14 @@ Json DriftJson(const pipeline::DriftedFrames& d) {
   return {{"on_object", d.on_object}, {"on_hand", d.on_hand}, {"on_other", d.on_other}, {"unseen", d.unseen}};
 }
 
+// --tracker: the daemon's filter, or the annealed one (issue 4, Known gaps).
+std::optional<int> TrackerFromFlag(const po::variables_map& vm, perception::TrackerOptions* tracker) {
+  const std::string name = vm["tracker"].as<std::string>();
+  if (name == "annealed") *tracker = perception::TrackerOptions::Annealed();
+  else if (name != "single") return UsageError("evaluate", "--tracker '" + name + "'; use single or annealed");
+  return std::nullopt;
+}
+
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;
@@ -216,6 +225,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   }
   if (actions.empty()) return UsageError("evaluate", "--actions names no scenario");
   pipeline::TrackingEvaluationOptions options;
+  if (const std::optional<int> bad = TrackerFromFlag(vm, &options.perceiver.tracker)) return *bad;
   const std::string classifier = vm["classifier"].as<std::string>();
   if (const std::optional<int> failed = ClassifierFromFlag(classifier, options.perceiver.segmenter, &options.classifier))
     return *failed;
@@ -415,6 +425,9 @@ po::options_description EvaluateFlags() {
       ("actions", po::value<std::string>()->default_value("stir,slice"), "tracking: scenarios, comma-separated")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
+      ("tracker", po::value<std::string>()->default_value("single"),
+       "tracking, anchoring: the particle filter, single (the daemon's: weighed once) or annealed "
+       "(perception::TrackerOptions::Annealed)")
       ("classifier", po::value<std::string>()->default_value("builtin"),
        "category classifier: builtin (cached in DATA_DIR/models, trained at first use) or none")
       ("max-frames", po::value<int>()->default_value(0), "frames per scenario from its start; 0: whole scenarios")
@@ -456,6 +469,7 @@ int RunEvaluate(const po::variables_map& vm) {
   pipeline::AnchoringEvaluationOptions options;
   if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &options.scenarios, &options.first_seed))
     return *bad;
+  if (const std::optional<int> bad = TrackerFromFlag(vm, &options.perceiver.tracker)) return *bad;
   options.max_frames = vm["max-frames"].as<int>();
   if (options.max_frames < 0)
     return UsageError("evaluate", "--max-frames must be 0 or more, not " + std::to_string(options.max_frames));

@@ -89,9 +89,10 @@ TEST(TrackerPoolTest, FollowsAMovingObject) {
   EXPECT_GT(s.support, 0.8f);
 }
 
-// A bar 20 x 3 cm at 1 m, red on its left half and blue on its right, turned
-// by `angle` about its centre in the image plane, before the grey wall.
-Frame RenderBar(const Eigen::Vector2f& center, float angle) {
+// A bar 20 cm long and 2 half_width wide at 1 m, red on its left half and
+// blue on its right, turned by `angle` about its centre in the image plane,
+// before the grey wall.
+Frame RenderBar(const Eigen::Vector2f& center, float angle, float half_width = 0.015f) {
   const Intrinsics k;
   const int w = 640, h = 480;
   const float z = 1.0f, c = std::cos(angle), s = std::sin(angle);
@@ -101,7 +102,7 @@ Frame RenderBar(const Eigen::Vector2f& center, float angle) {
     for (int u = 0; u < w; ++u) {
       const float x = (u - k.cx) * z / k.fx - center.x(), y = (v - k.cy) * z / k.fy - center.y();
       const float along = c * x + s * y, across = -s * x + c * y;
-      if (std::abs(along) > 0.10f || std::abs(across) > 0.015f) continue;
+      if (std::abs(along) > 0.10f || std::abs(across) > half_width) continue;
       depth[v * w + u] = z;
       colors[v * w + u] = along < 0 ? kRed : kBlue;
     }
@@ -135,6 +136,43 @@ TEST(TrackerPoolTest, FollowsATurningObject) {
   EXPECT_FLOAT_EQ(sliding.rotation_rad, 0.0f);
   EXPECT_GT(turning_footprint, 2 * sliding_footprint)
       << turning.rotation_rad << " rad; footprints " << turning_footprint << " vs " << sliding_footprint;
+}
+
+// Issue 4, 2026-12-22: a stick 8 mm wide (4 pixels) turning 0.16 rad a
+// frame, as fast as a stirred spoon turns, is followed by the annealed
+// filter (TrackerOptions::Annealed: 3 layers, each model point against its
+// best match within a pixel of its projection). The default filter (200
+// particles weighed once, each point against its pixel alone) falls behind
+// the turn and slides off.
+TEST(TrackerPoolTest, FollowsAThinStickTurningFast) {
+  auto run = [](int particles, int layers, int radius) {
+    TrackerOptions options;
+    options.particles = particles;
+    options.annealing_layers = layers;
+    options.search_radius_px = radius;
+    TrackerPool pool(options);
+    const Frame first = RenderBar({0.0f, 0.0f}, 0.0f, 0.004f);
+    const TrackId id = pool.Seed(first, PixelsAt(first, 1.0f));
+    Frame last = first;
+    for (int i = 1; i <= 15; ++i) {
+      last = RenderBar({0.0f, 0.0f}, 0.16f * i, 0.004f);
+      pool.Update(last);
+    }
+    EXPECT_EQ(pool.size(), 1u);
+    return std::make_pair(pool.tracks()[0], pool.Footprint(id, last).size());
+  };
+  const TrackerOptions annealed_options = TrackerOptions::Annealed();
+  const auto [annealed, annealed_footprint] =
+      run(annealed_options.particles, annealed_options.annealing_layers, annealed_options.search_radius_px);
+  EXPECT_NEAR(annealed.rotation_rad, 2.4f, 0.2f);
+  EXPECT_NEAR(annealed.position.x(), 0.0f, kFollowTolerance);
+  EXPECT_NEAR(annealed.position.y(), 0.0f, kFollowTolerance);
+  EXPECT_GT(annealed_footprint, static_cast<std::size_t>(annealed_options.model_points / 2));
+  const TrackerOptions defaults;
+  const auto [single, single_footprint] = run(defaults.particles, defaults.annealing_layers, defaults.search_radius_px);
+  EXPECT_GT(annealed_footprint, 2 * single_footprint)
+      << annealed.rotation_rad << " rad against " << single.rotation_rad << "; footprints " << annealed_footprint
+      << " vs " << single_footprint;
 }
 
 // A hand-like occluder in front of the object for 0.5 s neither loses the

@@ -10,10 +10,21 @@
 // point's nearest neighbour with an octree, the likelihood uses *projective
 // association*: a model point moved by a particle is projected through the
 // intrinsics and compared with the organized frame's point at that pixel. That
-// costs one array lookup per point instead of a tree search, and it tells
+// costs a few array lookups per point instead of a tree search, and it tells
 // occlusion apart from absence: an observed point clearly in front of the
 // model point is an occluder (no evidence either way), one behind it or
-// missing is evidence against the particle.
+// missing is evidence against the particle. The observation compared can be
+// the best match within search_radius_px of that pixel (1: 3x3): a thin
+// tool seen edge-on is a line a few pixels wide, which a pose a pixel off
+// would otherwise miss altogether.
+//
+// Each frame can be weighed in annealing_layers layers (an annealed particle
+// filter, Deutscher, Blake and Reid 2000; the paper's PCL tracker weighs
+// once): softer weights and the motion model's walk first, then narrower
+// walks about the survivors. A stirred spoon turns 0.15-0.27 rad a frame,
+// beyond one walk of 0.04 rad. TrackerOptions::Annealed() (100 particles in
+// 3 layers, a 3x3 window) keeps more of the carried tools than the default
+// (one layer, one pixel), but is not the default yet (README, Known gaps).
 //
 // A still object is held: once its estimate has stayed near its mean for a
 // few frames, the filter is not run while the frame does not contradict the
@@ -40,6 +51,16 @@ namespace anchoring::perception {
 struct TrackerOptions {
   int particles = 200;                 // per track
   int model_points = 150;              // reference points sampled from the seed cluster
+  // Each frame the particles are weighed and resampled annealing_layers
+  // times: layer k (from 0) at annealing_temperature_ratio^(layers-1-k)
+  // times the last one's temperature, after a walk of annealing_walk_ratio^k
+  // times the motion model's (Deutscher, Blake and Reid 2000). 1: weighed once.
+  int annealing_layers = 1;
+  float annealing_temperature_ratio = 2.0f;
+  float annealing_walk_ratio = 0.5f;
+  // A model point is compared with the best-matching observation within this
+  // many pixels of its projection (0: that pixel alone).
+  int search_radius_px = 0;
   float motion_sigma_m = 0.006f;       // random-walk std of the translation per frame (30 Hz)
   float velocity_damping = 0.7f;       // fraction of the estimated (linear and angular) velocity kept per frame
   bool track_rotation = true;          // particles carry a rotation about the model centroid (6-DOF), else translation only
@@ -69,6 +90,18 @@ struct TrackerOptions {
   float table_min_height_m = 0.007f;
   float table_band_m = 0.005f;
   std::uint64_t seed = 1;               // with a track's id, seeds its random stream
+
+  /// The annealed filter: 100 particles in 3 layers, each model point against
+  /// the best match in the 3x3 pixels about its projection. It keeps more
+  /// of the tools the hand carries than the default, but is not the default
+  /// yet (README, Known gaps: the live stir answer got worse with it).
+  static TrackerOptions Annealed() {
+    TrackerOptions o;
+    o.particles = 100;
+    o.annealing_layers = 3;
+    o.search_radius_px = 1;
+    return o;
+  }
 };
 
 struct TrackState {
@@ -144,6 +177,8 @@ class TrackerPool {
   std::uint64_t models_learnt_ = 0;
   Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
   std::vector<Filter> filters_;
+  std::vector<Eigen::Vector2f> chroma_;   // the frame's chromaticity, per pixel (Update)
+  std::vector<Eigen::Vector3f> objects_;  // its points, NaN on the bare table (Update)
 };
 
 }  // namespace anchoring::perception

@@ -109,9 +109,11 @@ class Table {
   float min_height_, band_;
 };
 
-// The frame as the likelihood reads it, prepared once per Update: each
-// pixel's chromaticity, and its point with the bare table taken out (NaN),
-// for the search about a model point's pixel.
+// The frame as the likelihood reads it. For the search about a model point's
+// pixel (search_radius_px > 0), prepared once per Update: each pixel's
+// chromaticity, and its point with the bare table taken out (NaN). The
+// pixel itself is read from the frame: one lookup a point does not pay for
+// a whole frame's preparation.
 struct Observed {
   const Frame& frame;
   const std::vector<Eigen::Vector2f>& chroma;
@@ -171,7 +173,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& se
     bool found = !bare;  // an observation that is not the bare table
     if (!bare) {
       d2 = (obs - p).squaredNorm();
-      c2 = (seen.chroma[pixel] - f.chroma[i]).squaredNorm();
+      c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
       best = std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
     }
     if (radius > 0) {
@@ -311,16 +313,14 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   if (!frame.organized()) return;
   table_plane_ = table_plane;
   const Table table(table_plane_, options_);
-  if (!filters_.empty()) {
+  if (!filters_.empty() && options_.search_radius_px > 0) {
     chroma_.resize(frame.colors.size());
-    for (std::size_t i = 0; i < frame.colors.size(); ++i) chroma_[i] = Chroma(frame.colors[i]);
-    if (options_.search_radius_px > 0) {
-      objects_.resize(frame.points.size());
-      const Eigen::Vector3f none = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-      for (std::size_t i = 0; i < frame.points.size(); ++i) {
-        const Eigen::Vector3f& p = frame.points[i];
-        objects_[i] = std::isfinite(p.z()) && !table.Bare(p) ? p : none;
-      }
+    objects_.resize(frame.points.size());
+    const Eigen::Vector3f none = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+    for (std::size_t i = 0; i < frame.points.size(); ++i) {
+      chroma_[i] = Chroma(frame.colors[i]);
+      const Eigen::Vector3f& p = frame.points[i];
+      objects_[i] = std::isfinite(p.z()) && !table.Bare(p) ? p : none;
     }
   }
   const Observed seen{frame, chroma_, objects_};
@@ -372,16 +372,17 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       ++f.state.occluded_frames;
       continue;
     }
-    // Predict: constant (damped) linear and angular velocity plus a random
-    // walk; the rotation turns the model about its centroid.
-    for (Pose& p : f.particles) {
-      p.t += f.state.velocity +
-             options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
+    // A step of `drift` and `turn` plus a random walk of `scale` times the
+    // motion model's; the rotation turns the model about its centroid.
+    auto walk = [&](Pose& p, const Eigen::Vector3f& drift, const Eigen::Quaternionf& turn_by, float scale) {
+      p.t += drift + scale * options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
       if (rotation_sigma > 0)
-        p.q = (ExpRotation(rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
-               turn * p.q)
+        p.q = (ExpRotation(scale * rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
+               turn_by * p.q)
                   .normalized();
-    }
+    };
+    // Predict: constant (damped) linear and angular velocity plus the walk.
+    for (Pose& p : f.particles) walk(p, f.state.velocity, turn, 1.0f);
     // Weigh and resample, annealed (Deutscher, Blake and Reid 2000): the
     // first layers weigh at a higher temperature and each next one searches
     // about the survivors with a narrower walk, so that a fast turn (a
@@ -395,14 +396,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       const int above_last = options_.annealing_layers - 1 - layer;
       if (layer > 0) {  // a narrower walk about the survivors
         const float scale = std::pow(options_.annealing_walk_ratio, static_cast<float>(layer));
-        for (Pose& p : f.particles) {
-          p.t += scale * options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
-          if (rotation_sigma > 0)
-            p.q = (ExpRotation(scale * rotation_sigma *
-                               Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
-                   p.q)
-                      .normalized();
-        }
+        for (Pose& p : f.particles) walk(p, Eigen::Vector3f::Zero(), Eigen::Quaternionf::Identity(), scale);
       }
       const float layer_temperature =
           temperature * std::pow(options_.annealing_temperature_ratio, static_cast<float>(above_last));

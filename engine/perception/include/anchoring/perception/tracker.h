@@ -177,8 +177,10 @@ class TrackerPool {
   std::uint64_t models_learnt_ = 0;
   Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
   std::vector<Filter> filters_;
-  std::vector<Eigen::Vector2f> chroma_;   // the frame's chromaticity, per pixel (Update)
-  std::vector<Eigen::Vector3f> objects_;  // its points, NaN on the bare table (Update)
+  // For search_radius_px > 0, prepared by Update: the frame's chromaticity
+  // per pixel, and its points with NaN on the bare table.
+  std::vector<Eigen::Vector2f> chroma_;
+  std::vector<Eigen::Vector3f> objects_;
 };
 
 }  // namespace anchoring::perception

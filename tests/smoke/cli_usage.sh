@@ -20,15 +20,19 @@ expect_usage "--port must be in [0, 65535]" serve --source pcd:x --port 70000
 expect_usage "--intrinsics '1,2,3'" serve --source pcd:x --intrinsics 1,2,3
 expect_usage "unknown kind 'camera'" serve --source camera:0
 expect_usage "'--port'" serve --source pcd:x --port eighty
+expect_usage "--tracker 'kalman'; use annealed or single" serve --source pcd:x --tracker kalman
+expect_usage "--tracker 'kalman'; use annealed or single" bench perception --tracker kalman
 
 cfg=$(mktemp); trap 'rm -f "$cfg"' EXIT
 echo '{"source": "pcd:x", "colour": "red"}' >"$cfg"
 expect_usage "unknown key 'colour'" serve --config "$cfg"
 echo '{"source": "pcd:x", "rate": "warp"}' >"$cfg"
 expect_usage "rate 'warp'" serve --config "$cfg"
+echo '{"source": "pcd:x", "tracker": "pcl"}' >"$cfg"
+expect_usage "--tracker 'pcl'" serve --config "$cfg"
 
 help=$("$ANCHORD" --help) || fail "--help exited non-zero"
-for flag in --source --rate --loop --fps --intrinsics --depth-scale --port --bind --http-threads --data-dir --db --log-level --conceptnet-url --conceptnet-offline --no-feedback --config; do
+for flag in --source --rate --loop --fps --intrinsics --depth-scale --port --bind --http-threads --data-dir --db --log-level --tracker --no-tracking --conceptnet-url --conceptnet-offline --no-feedback --config; do
   grep -qF -- "$flag" <<<"$help" || fail "--help does not document $flag"
 done
 echo "ok: --help documents every serve flag"

@@ -51,7 +51,7 @@ expect_exit 2 "--segment 'diagonal' is not action-window or motion" dataset buil
 expect_exit 2 "unknown evaluation 'vibes'" evaluate vibes
 expect_exit 2 "--actions: unknown scenario 'juggle'" evaluate tracking --actions stir,juggle
 expect_exit 2 "--scenarios must be in [1, 1000] for tracking" evaluate tracking --scenarios 0
-expect_exit 2 "--tracker 'fast'; use single or annealed" evaluate tracking --tracker fast
+expect_exit 2 "--tracker 'fast'; use annealed or single" evaluate tracking --tracker fast
 expect_exit 2 "--models: 'svm'" evaluate complexity --data "$dir/tiny.json" --models svm
 expect_exit 2 "real-actions needs --take" evaluate real-actions --model-files "$dir/m.json"
 expect_exit 2 "--scenarios must be in [1, 10000]" evaluate classifier --scenarios 0

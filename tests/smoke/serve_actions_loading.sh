@@ -17,4 +17,4 @@ jq -e '.model.state == "loading" and .live == [] and .finished == []' <<<"$actio
 grep -q "action model: building the data set" "$log" || fail "the log does not say the model is being built"
 echo "ok: the action model is loading while the daemon serves"
 stop_daemon TERM
-[ ! -e "$dir/models/builtin_actions-v3.json" ] || fail "a stopped build left a model file"
+[ ! -e "$dir/models/builtin_actions-v4.json" ] || fail "a stopped build left a model file"

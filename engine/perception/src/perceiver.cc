@@ -15,6 +15,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
+// The most likely category; "" when there is none (no classifier).
+std::string TopCategory(const std::vector<CategoryScore>& categories) {
+  return categories.empty() ? std::string() : categories.front().category;
+}
+
 // Sorts the clusters largest first (pixels ascending) and rewrites the labels.
 void Relabel(Segmentation& seg) {
   for (std::vector<int>& c : seg.clusters) std::sort(c.begin(), c.end());
@@ -406,24 +411,26 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   for (std::size_t i = 0; i < clusters; ++i) {
     if (!claimants[i].empty()) continue;
     std::vector<CategoryScore> categories = classify(i);
-    const std::string top = categories.empty() ? std::string() : categories.front().category;
+    const std::string top = TopCategory(categories);
     // More of the hand and arm than its model covers: not a new object.
     if (off_hand[i] && top == options_.occluder_category) continue;
     // Seen again: the nearest track of the same category that has no cluster
     // of its own (its model no longer fits: the hand turned the object, or
     // its filter slid onto the hand) re-learns its model here and keeps its id.
+    // Without a classifier no object has a category, and the nearest is taken.
+    const bool known = (top.empty() ? !classifier_ : true) && top != options_.occluder_category;
     int again = -1;
     float nearest = options_.redetect_radius_m;
-    for (std::size_t t = 0; t < tracks.size() && !top.empty() && top != options_.occluder_category; ++t) {
+    for (std::size_t t = 0; t < tracks.size() && known; ++t) {
       const TrackMemory& m = memory_[tracks[t].id.value()];
-      if (own[t] >= 0 || redetected[t] || absorbed[t] || m.categories.empty() || m.categories.front().category != top) continue;
+      if (own[t] >= 0 || redetected[t] || absorbed[t] || TopCategory(m.categories) != top) continue;
       const float d = (tracks[t].position - described[i].position).norm();
       if (d < nearest) {
         nearest = d;
         again = static_cast<int>(t);
       }
     }
-    if (again < 0 && !top.empty() && top != options_.occluder_category) {
+    if (again < 0 && known) {
       // Or a track lost a short while ago: it comes back under its id.
       std::uint32_t back = 0;
       float nearest_dormant = options_.redetect_radius_m;
@@ -533,8 +540,9 @@ void Perceiver::Retire(TrackId id) {
   const auto it = memory_.find(id.value());
   if (it == memory_.end()) return;
   const TrackMemory& m = it->second;
-  if (!m.categories.empty() && m.categories.front().category != options_.occluder_category)
-    dormant_[id.value()] = Dormant{m.last.position, m.categories.front().category, sequence_};
+  const std::string top = TopCategory(m.categories);
+  if ((!top.empty() || !classifier_) && top != options_.occluder_category)
+    dormant_[id.value()] = Dormant{m.last.position, top, sequence_};
   memory_.erase(it);
 }
 

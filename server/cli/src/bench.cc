@@ -118,6 +118,7 @@ po::options_description BenchFlags() {
       ("what", po::value<std::string>(), "what to measure (the first argument): sim, perception, history, learning, conceptnet, api")
       ("frames", po::value<int>()->default_value(300), "frames to measure")
       ("objects", po::value<int>()->default_value(6), "sim: objects on the table, besides the hand and arm")
+      ("tracker", po::value<std::string>()->default_value("annealed"), "perception: the particle filters, annealed or single (anchord serve --help)")
       ("seconds", po::value<double>()->default_value(10), "api: seconds of each load")
       ("connections", po::value<int>()->default_value(4), "api: keep-alive HTTP connections")
       ("clients", po::value<int>()->default_value(50), "api: WebSocket stream clients (besides the stalled one)")

@@ -71,6 +71,7 @@ int RunPerceptionBench(const po::variables_map& vm) {
   auto frame_at = [&](int k) { return sim::RenderScenarioFrame(*scenario, k % scenario_frames, 30.0, renderer); };
 
   perception::PerceiverOptions options;
+  if (const std::optional<int> bad = TrackerFromFlag("bench", vm, &options.tracker)) return *bad;
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier = pipeline::LoadOrTrainBuiltinClassifier(
       BuiltinClassifierPath(DefaultDataDir()), options.segmenter);
   if (!classifier.ok()) {
@@ -129,6 +130,7 @@ int RunPerceptionBench(const po::variables_map& vm) {
       {"width", 640},
       {"height", 480},
       {"objects", objects},
+      {"tracker", vm["tracker"].as<std::string>()},
       {"tracks_mean", Round(tracked / frames, 100)},
       {"normals_ms", Stat(normals)},
       {"plane_ms", Stat(plane)},

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include "anchoring/perception/tracker.h"
 #include "commands.h"
 #include "config.h"
 
@@ -36,6 +37,19 @@ int UsageError(const char* command, const std::string& message) {
   std::cerr << "anchord" << (command ? std::string(" ") + command : "") << ": " << message << "\n"
             << "Run 'anchord --help' for the commands and their flags.\n";
   return kExitUsage;
+}
+
+bool TrackerNamed(const std::string& name, perception::TrackerOptions* out) {
+  if (name == "single") *out = perception::TrackerOptions{};
+  else if (name == "annealed") *out = perception::TrackerOptions::Annealed();
+  else return false;
+  return true;
+}
+
+std::optional<int> TrackerFromFlag(const char* command, const po::variables_map& vm, perception::TrackerOptions* out) {
+  const std::string name = vm["tracker"].as<std::string>();
+  if (!TrackerNamed(name, out)) return UsageError(command, "--tracker '" + name + "'; use " + kTrackerNames);
+  return std::nullopt;
 }
 
 namespace {

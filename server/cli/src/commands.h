@@ -8,6 +8,10 @@
 #include <string>
 #include <vector>
 
+namespace anchoring::perception {
+struct TrackerOptions;
+}
+
 namespace anchoring::cli {
 
 namespace po = boost::program_options;
@@ -64,6 +68,15 @@ int RunApiBench(const po::variables_map& flags);
 
 /// Prints "anchord <command>: <message>" and returns kExitUsage.
 int UsageError(const char* command, const std::string& message);
+
+/// --tracker NAME (serve, bench perception, evaluate tracking, anchoring and
+/// online-actions): "annealed" (TrackerOptions::Annealed, PerceiverOptions'
+/// default) or "single" (TrackerOptions' own defaults: weighed once a frame).
+/// False, leaving *out alone, for another name.
+bool TrackerNamed(const std::string& name, perception::TrackerOptions* out);
+inline constexpr const char* kTrackerNames = "annealed or single";
+/// The flag itself: the usage error's exit code when it names neither.
+std::optional<int> TrackerFromFlag(const char* command, const po::variables_map& vm, perception::TrackerOptions* out);
 
 /// Scenarios `anchord evaluate` runs at once (the reference machine's cores).
 inline constexpr int kEvaluationThreads = 2;

@@ -122,7 +122,7 @@ std::filesystem::path BuiltinClassifierPath(const std::string& data_dir) {
 }
 
 std::filesystem::path BuiltinActionModelPath(const std::string& data_dir) {
-  return std::filesystem::path(data_dir) / "models" / "builtin_actions-v3.json";
+  return std::filesystem::path(data_dir) / "models" / "builtin_actions-v4.json";
 }
 
 }  // namespace anchoring::cli

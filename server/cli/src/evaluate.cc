@@ -203,14 +203,6 @@ Json DriftJson(const pipeline::DriftedFrames& d) {
   return {{"on_object", d.on_object}, {"on_hand", d.on_hand}, {"on_other", d.on_other}, {"unseen", d.unseen}};
 }
 
-// --tracker: the daemon's filter, or the annealed one (issue 4, Known gaps).
-std::optional<int> TrackerFromFlag(const po::variables_map& vm, perception::TrackerOptions* tracker) {
-  const std::string name = vm["tracker"].as<std::string>();
-  if (name == "annealed") *tracker = perception::TrackerOptions::Annealed();
-  else if (name != "single") return UsageError("evaluate", "--tracker '" + name + "'; use single or annealed");
-  return std::nullopt;
-}
-
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;
@@ -225,7 +217,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   }
   if (actions.empty()) return UsageError("evaluate", "--actions names no scenario");
   pipeline::TrackingEvaluationOptions options;
-  if (const std::optional<int> bad = TrackerFromFlag(vm, &options.perceiver.tracker)) return *bad;
+  if (const std::optional<int> bad = TrackerFromFlag("evaluate", vm, &options.perceiver.tracker)) return *bad;
   const std::string classifier = vm["classifier"].as<std::string>();
   if (const std::optional<int> failed = ClassifierFromFlag(classifier, options.perceiver.segmenter, &options.classifier))
     return *failed;
@@ -301,7 +293,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   }
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
-                      {"classifier", classifier}, {"objects", objects}, {"kept", kept},
+                      {"classifier", classifier}, {"tracker", vm["tracker"].as<std::string>()},
+                      {"objects", objects}, {"kept", kept},
                       {"drifted_frames", DriftJson(drifted)},
                       {"runs", runs}}
                      .dump()
@@ -425,9 +418,9 @@ po::options_description EvaluateFlags() {
       ("actions", po::value<std::string>()->default_value("stir,slice"), "tracking: scenarios, comma-separated")
       ("seed", po::value<std::string>()->default_value("1"), "the first round's seed; each round takes the next")
       ("json", "print one JSON object instead of the Markdown table")
-      ("tracker", po::value<std::string>()->default_value("single"),
-       "tracking, anchoring: the particle filter, single (the daemon's: weighed once) or annealed "
-       "(perception::TrackerOptions::Annealed)")
+      ("tracker", po::value<std::string>()->default_value("annealed"),
+       "tracking, anchoring, online-actions: the particle filters, annealed (the daemon's: "
+       "perception::TrackerOptions::Annealed) or single (weighed once a frame)")
       ("classifier", po::value<std::string>()->default_value("builtin"),
        "category classifier: builtin (cached in DATA_DIR/models, trained at first use) or none")
       ("max-frames", po::value<int>()->default_value(0), "frames per scenario from its start; 0: whole scenarios")
@@ -469,7 +462,7 @@ int RunEvaluate(const po::variables_map& vm) {
   pipeline::AnchoringEvaluationOptions options;
   if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &options.scenarios, &options.first_seed))
     return *bad;
-  if (const std::optional<int> bad = TrackerFromFlag(vm, &options.perceiver.tracker)) return *bad;
+  if (const std::optional<int> bad = TrackerFromFlag("evaluate", vm, &options.perceiver.tracker)) return *bad;
   options.max_frames = vm["max-frames"].as<int>();
   if (options.max_frames < 0)
     return UsageError("evaluate", "--max-frames must be 0 or more, not " + std::to_string(options.max_frames));
@@ -537,6 +530,7 @@ int RunEvaluate(const po::variables_map& vm) {
              {"scenario_count", evaluation->scenarios.size()},
              {"first_seed", options.first_seed},
              {"classifier", classifier},
+             {"tracker", vm["tracker"].as<std::string>()},
              {"match_distance_m", options.match_distance_m},
              {"min_visible_pixels", options.min_visible_pixels},
              {"include_hand", options.include_hand},

@@ -130,6 +130,7 @@ int RunOnlineActionsEvaluation(const po::variables_map& vm) {
   if (const std::optional<int> bad = ScenariosAndSeed(vm, 10000, "", &scenarios, &options.first_seed)) return *bad;
   const std::string data_dir = DefaultDataDir();
   options.threads = kEvaluationThreads;
+  if (const std::optional<int> bad = TrackerFromFlag("evaluate", vm, &options.perceiver.tracker)) return *bad;
   options.counts.clear();
   for (int i = 0; i < scenarios; ++i) ++options.counts[pipeline::ActionClasses()[i % 5]];
   Result<std::shared_ptr<const perception::BuiltinClassifier>> classifier =
@@ -178,7 +179,8 @@ int RunOnlineActionsEvaluation(const po::variables_map& vm) {
   const int n = static_cast<int>(results->size());
   if (vm.count("json")) {
     std::cout << nlohmann::ordered_json{{"evaluate", "online-actions"}, {"model", model->model->kind()},
-                                        {"scenarios", n}, {"with_true_pair", with_truth}, {"recognised", recognised},
+                                        {"tracker", vm["tracker"].as<std::string>()}, {"scenarios", n},
+                                        {"with_true_pair", with_truth}, {"recognised", recognised},
                                         {"correct", correct}, {"pairs_per_scenario", n ? double(pairs) / n : 0.0},
                                         {"results", list}}
                      .dump()

@@ -37,6 +37,7 @@ struct ServeConfig {
   std::string classifier = "builtin";  // builtin, dnn or none
   perception::DnnClassifierOptions dnn;
   bool track = true;
+  perception::TrackerOptions tracker = perception::TrackerOptions::Annealed();  // --tracker
   std::string actions = "builtin";  // builtin, none, or a model file
   bool conceptnet_offline = false;
   std::string conceptnet_url;
@@ -125,6 +126,8 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
     ANCHORING_ASSIGN_OR_RETURN(c.dnn.mean, ParseMean(vm["dnn-mean"].as<std::string>()));
   }
   c.track = vm.count("no-tracking") == 0;
+  if (const std::string name = vm["tracker"].as<std::string>(); !TrackerNamed(name, &c.tracker))
+    return InvalidArgumentError("--tracker '" + name + "'; use " + kTrackerNames);
   c.actions = vm["actions"].as<std::string>();
   if (c.actions.empty()) return InvalidArgumentError("--actions is empty; give builtin, none or a model file");
   if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))
@@ -182,6 +185,9 @@ po::options_description ServeFlags() {
       ("dnn-scale", po::value<double>()->default_value(1.0), "--classifier dnn: scale after the mean")
       ("dnn-swap-rb", "--classifier dnn: the network takes RGB (most ONNX models)")
       ("no-tracking", "percepts are the segmented clusters only, without particle filters")
+      ("tracker", po::value<std::string>()->default_value("annealed"),
+       "the particle filters: annealed (weighed in 3 layers a frame, each model point against its best match "
+       "in 3x3 pixels: README, Perception) or single (weighed once, each point against its pixel)")
       ("actions", po::value<std::string>()->default_value("builtin"),
        "online action recognition: builtin (an LSTM trained on the simulated kitchen, in the background at first "
        "start, about 15 min, cached in DATA_DIR/models), none, or a model file from anchord train")
@@ -241,6 +247,7 @@ int RunServe(const po::variables_map& vm) {
   engine_options.conceptnet_offline = config.conceptnet_offline;
   engine_options.feedback = config.feedback;
   engine_options.perceiver.track = config.track;
+  engine_options.perceiver.tracker = config.tracker;
   if (config.classifier == "builtin") {
     const std::filesystem::path model = BuiltinClassifierPath(config.data_dir);
     const perception::SegmenterOptions segmenter = engine_options.perceiver.segmenter;

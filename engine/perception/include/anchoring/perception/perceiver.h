@@ -62,7 +62,9 @@ namespace anchoring::perception {
 
 struct PerceiverOptions {
   SegmenterOptions segmenter;
-  TrackerOptions tracker;
+  // The annealed filter (README, Perception): it keeps more of the tools the
+  // hand carries than the single-layer TrackerOptions{} (Known gaps).
+  TrackerOptions tracker = TrackerOptions::Annealed();
   bool track = true;                    // false: percepts are the clusters, as segmented
   int refresh_every_frames = 15;        // re-learn a track's model from its own (unmerged) cluster ...
   float refresh_size_ratio_min = 0.6f;  // ... when that cluster is between these times the size of the

@@ -23,8 +23,9 @@
 // once): softer weights and the motion model's walk first, then narrower
 // walks about the survivors. A stirred spoon turns 0.15-0.27 rad a frame,
 // beyond one walk of 0.04 rad. TrackerOptions::Annealed() (100 particles in
-// 3 layers, a 3x3 window) keeps more of the carried tools than the default
-// (one layer, one pixel), but is not the default yet (README, Known gaps).
+// 3 layers, a 3x3 window) keeps more of the carried tools than the struct's
+// own defaults (one layer, one pixel), and is the Perceiver's filter
+// (PerceiverOptions::tracker; README, Known gaps).
 //
 // A still object is held: once its estimate has stayed near its mean for a
 // few frames, the filter is not run while the frame does not contradict the
@@ -93,8 +94,9 @@ struct TrackerOptions {
 
   /// The annealed filter: 100 particles in 3 layers, each model point against
   /// the best match in the 3x3 pixels about its projection. It keeps more
-  /// of the tools the hand carries than the default, but is not the default
-  /// yet (README, Known gaps: the live stir answer got worse with it).
+  /// of the tools the hand carries than the struct's defaults (the
+  /// single-layer filter), at about 5 times their cost, and is the
+  /// Perceiver's default (README, Known gaps).
   static TrackerOptions Annealed() {
     TrackerOptions o;
     o.particles = 100;

@@ -6,13 +6,15 @@
 // (action_dataset.h, the paper's counts), its episodes cut as online
 // recognition cuts them (Segment::kMotion: the daemon recognises whole
 // manipulations, not the paper's hand-cut actions), and cached as a model
-// file. The file name carries a version: builtin_actions-v3.json.
+// file. The file name carries a version: builtin_actions-v4.json.
 //
 // v3 (v2 had the paper's counts and whole episodes only): 16 episodes of each
 // action, the training copies also cut to start a quarter and half of the
 // way in (ProtocolOptions::late_starts: pairs that start mid-action, such as
 // a broken track's joined candidate in affordance/feedback.h), and the
 // experience of which categories did each action (learning::Participants).
+// v4: the same, on the trajectories of the annealed tracker, the
+// Perceiver's default since session 19 (v3's came from the single-layer one).
 //
 // Its scenarios start at seed 1001, so that the simulated kitchen the daemon
 // plays by default (seeds 1, 2, ...) and the tests' scenarios are unseen.

@@ -286,7 +286,7 @@ class Engine {
   std::vector<JobInfo> Jobs() const;
   /// The model files in models_dir (*.json), by name.
   struct ModelFile {
-    std::string name;  // the file's stem: "builtin_actions-v3", "trained-3"
+    std::string name;  // the file's stem: "builtin_actions-v4", "trained-3"
     std::string path;
     std::string kind;  // from the file; "" when it is unreadable
     std::vector<std::string> classes;

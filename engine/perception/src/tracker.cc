@@ -2,8 +2,10 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <thread>
 
 #include "anchoring/core/status.h"
 
@@ -248,9 +250,9 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
 
 TrackerPool::TrackerPool(TrackerOptions options) : options_(options) {
   ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0 && options_.annealing_layers > 0 &&
-                             options_.search_radius_px >= 0,
+                             options_.search_radius_px >= 0 && options_.threads > 0,
                          options_.particles, options_.model_points, options_.annealing_layers,
-                         options_.search_radius_px);
+                         options_.search_radius_px, options_.threads);
 }
 
 TrackerPool::~TrackerPool() = default;
@@ -326,7 +328,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   const Observed seen{frame, chroma_, objects_};
   const int n = options_.particles;
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
-  for (Filter& f : filters_) {
+  auto update = [&](Filter& f) {
     ++f.state.age_frames;
     const Pose previous{f.state.position, f.orientation};
     const Eigen::Quaternionf turn = ExpRotation(f.angular_velocity);
@@ -350,7 +352,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
         } else {
           RecordEvidence(f.state, here, model_size, options_);
         }
-        continue;
+        return;
       }
       f.state.still_frames = 0;  // it moves: track it
       f.still_sum.setZero();
@@ -370,7 +372,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       f.angular_velocity *= options_.velocity_damping;
       f.state.visible = visible_fraction;
       ++f.state.occluded_frames;
-      continue;
+      return;
     }
     // A step of `drift` and `turn` plus a random walk of `scale` times the
     // motion model's; the rotation turns the model about its centroid.
@@ -452,7 +454,22 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     f.state.velocity = options_.velocity_damping * (f.state.position - previous.t);
     f.angular_velocity = options_.velocity_damping * LogRotation(f.orientation * previous.q.conjugate());
     f.state.rotation_rad = LogRotation(f.orientation).norm();
+  };
+  // The filters are independent (each draws from its own random stream and
+  // reads the frame alone), so `threads` of them run at once, with the same
+  // result as one after the other.
+  const std::size_t threads = std::min<std::size_t>(options_.threads, filters_.size());
+  if (threads <= 1) {
+    for (Filter& f : filters_) update(f);
+    return;
   }
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < filters_.size(); i = next++) update(filters_[i]);
+  };
+  std::vector<std::jthread> helpers;
+  for (std::size_t k = 1; k < threads; ++k) helpers.emplace_back(work);
+  work();
 }
 
 std::vector<TrackId> TrackerPool::DropLost() {

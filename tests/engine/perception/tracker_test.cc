@@ -70,6 +70,36 @@ TEST(TrackerPoolTest, FootprintIsWhereTheModelAgreesWithTheFrame) {
   EXPECT_TRUE(pool.Footprint(TrackId(99), frame).empty());
 }
 
+// Update runs the filters on TrackerOptions::threads threads; each draws
+// from its own stream, so three boxes moving apart end exactly where they
+// do on one thread (the annealed filter, as the daemon runs it).
+TEST(TrackerPoolTest, ThreadsDoNotChangeTheTracks) {
+  auto run = [](int threads) {
+    TrackerOptions options = TrackerOptions::Annealed();
+    options.threads = threads;
+    TrackerPool pool(options);
+    std::vector<Patch> boxes = {{{-0.15f, 0.0f}, 0.03f, 1.0f, kRed},
+                                {{0.0f, 0.0f}, 0.03f, 0.9f, kBlue},
+                                {{0.15f, 0.0f}, 0.03f, 0.8f, Rgb8{30, 200, 30}}};
+    const Frame first = Render(boxes);
+    for (const Patch& b : boxes) pool.Seed(first, PixelsAt(first, b.z));
+    for (int i = 1; i <= 15; ++i) {
+      for (std::size_t k = 0; k < boxes.size(); ++k) boxes[k].center.y() = 0.006f * i * (k + 1.0f);
+      pool.Update(Render(boxes));
+    }
+    return pool.tracks();
+  };
+  const std::vector<TrackState> one = run(1), two = run(2);
+  ASSERT_EQ(one.size(), 3u);
+  ASSERT_EQ(two.size(), 3u);
+  for (std::size_t k = 0; k < one.size(); ++k) {
+    EXPECT_EQ(one[k].id, two[k].id);
+    EXPECT_EQ(one[k].position, two[k].position) << k;
+    EXPECT_EQ(one[k].support, two[k].support) << k;
+    EXPECT_NEAR(one[k].position.y(), 0.006f * 15 * (k + 1.0f), kFollowTolerance) << k;
+  }
+}
+
 // A box moving 1 cm per frame is followed to within a centimetre.
 TEST(TrackerPoolTest, FollowsAMovingObject) {
   TrackerPool pool(TrackerOptions{});

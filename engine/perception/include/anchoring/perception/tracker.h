@@ -36,7 +36,8 @@
 // Inputs:  organized Frames; Seed() with a cluster's pixel indices.
 // Outputs: tracks() with each track's position (model centroid), velocity,
 //          support and visibility; DropLost() removes tracks without support.
-// Deterministic for a given seed. Not thread-safe: one thread calls it.
+// Deterministic for a given seed, whatever TrackerOptions::threads. Not
+// thread-safe: one thread calls it (Update runs the filters on its own threads).
 #ifndef ANCHORING_PERCEPTION_TRACKER_H_
 #define ANCHORING_PERCEPTION_TRACKER_H_
 
@@ -91,6 +92,7 @@ struct TrackerOptions {
   float table_min_height_m = 0.007f;
   float table_band_m = 0.005f;
   std::uint64_t seed = 1;               // with a track's id, seeds its random stream
+  int threads = 2;                      // filters updated at once (the reference robot's cores); the result does not depend on it
 
   /// The annealed filter: 100 particles in 3 layers, each model point against
   /// the best match in the 3x3 pixels about its projection. It keeps more

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <system_error>
 #include <thread>
 
 #include "anchoring/core/status.h"
@@ -468,7 +469,13 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     for (std::size_t i = next++; i < filters_.size(); i = next++) update(filters_[i]);
   };
   std::vector<std::jthread> helpers;
-  for (std::size_t k = 1; k < threads; ++k) helpers.emplace_back(work);
+  for (std::size_t k = 1; k < threads; ++k) {
+    try {
+      helpers.emplace_back(work);
+    } catch (const std::system_error&) {  // no thread to be had: this one does the rest
+      break;
+    }
+  }
   work();
 }
 

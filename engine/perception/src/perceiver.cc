@@ -20,6 +20,13 @@ std::string TopCategory(const std::vector<CategoryScore>& categories) {
   return categories.empty() ? std::string() : categories.front().category;
 }
 
+// Whether an object whose top category is `top` may be seen again by a track
+// of that category: not the occluder, and of a category, unless there is no
+// classifier and so no object has one.
+bool MayBeSeenAgain(const std::string& top, bool classified, const std::string& occluder) {
+  return (!top.empty() || !classified) && top != occluder;
+}
+
 // Sorts the clusters largest first (pixels ascending) and rewrites the labels.
 void Relabel(Segmentation& seg) {
   for (std::vector<int>& c : seg.clusters) std::sort(c.begin(), c.end());
@@ -418,7 +425,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     // of its own (its model no longer fits: the hand turned the object, or
     // its filter slid onto the hand) re-learns its model here and keeps its id.
     // Without a classifier no object has a category, and the nearest is taken.
-    const bool known = (top.empty() ? !classifier_ : true) && top != options_.occluder_category;
+    const bool known = MayBeSeenAgain(top, classifier_ != nullptr, options_.occluder_category);
     int again = -1;
     float nearest = options_.redetect_radius_m;
     for (std::size_t t = 0; t < tracks.size() && known; ++t) {
@@ -541,7 +548,7 @@ void Perceiver::Retire(TrackId id) {
   if (it == memory_.end()) return;
   const TrackMemory& m = it->second;
   const std::string top = TopCategory(m.categories);
-  if ((!top.empty() || !classifier_) && top != options_.occluder_category)
+  if (MayBeSeenAgain(top, classifier_ != nullptr, options_.occluder_category))
     dormant_[id.value()] = Dormant{m.last.position, top, sequence_};
   memory_.erase(it);
 }

@@ -22,6 +22,7 @@ expect_usage "unknown kind 'camera'" serve --source camera:0
 expect_usage "'--port'" serve --source pcd:x --port eighty
 expect_usage "--tracker 'kalman'; use annealed or single" serve --source pcd:x --tracker kalman
 expect_usage "--tracker 'kalman'; use annealed or single" bench perception --tracker kalman
+expect_usage "--tracker 'kalman'; use annealed or single" models --data-dir /nonexistent --tracker kalman
 
 cfg=$(mktemp); trap 'rm -f "$cfg"' EXIT
 echo '{"source": "pcd:x", "colour": "red"}' >"$cfg"

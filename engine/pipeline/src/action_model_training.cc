@@ -31,8 +31,8 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadOrTrainBuiltinActionMod
   };
   int episodes_wanted = 0;
   for (const auto& [action, count] : dataset.counts) episodes_wanted += count;
-  say("action model: building the data set from the simulated kitchen, " + std::to_string(episodes_wanted) +
-      " episodes (once; one line per scenario below)");
+  say("action model: building the data set for " + path.string() + " from the simulated kitchen, " +
+      std::to_string(episodes_wanted) + " episodes (once; one line per scenario below)");
   ANCHORING_ASSIGN_OR_RETURN(std::vector<ActionEpisode> episodes, BuildActionDataset(dataset));
   std::filesystem::path data_path = path;
   data_path.replace_extension(".dataset.json");

@@ -121,8 +121,9 @@ std::filesystem::path BuiltinClassifierPath(const std::string& data_dir) {
   return std::filesystem::path(data_dir) / "models" / "builtin_classifier-v2.json";
 }
 
-std::filesystem::path BuiltinActionModelPath(const std::string& data_dir) {
-  return std::filesystem::path(data_dir) / "models" / "builtin_actions-v4.json";
+std::filesystem::path BuiltinActionModelPath(const std::string& data_dir, const std::string& tracker) {
+  return std::filesystem::path(data_dir) / "models" /
+         (tracker == "annealed" ? std::string("builtin_actions-v4.json") : "builtin_actions-v4-" + tracker + ".json");
 }
 
 }  // namespace anchoring::cli

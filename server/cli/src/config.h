@@ -39,8 +39,12 @@ std::string DefaultDataDir();
 
 /// Where the built-in classifier's model is cached under a data directory.
 std::filesystem::path BuiltinClassifierPath(const std::string& data_dir);
-/// Where the built-in action model (pipeline/action_model_training.h) is cached.
-std::filesystem::path BuiltinActionModelPath(const std::string& data_dir);
+/// Where the built-in action model (pipeline/action_model_training.h) is
+/// cached, for the Perceiver's particle filter `tracker` (TrackerNamed):
+/// the model learns from the anchors' trajectories, and each filter gives
+/// its own. builtin_actions-v4.json for the annealed filter (the default),
+/// builtin_actions-v4-single.json for the single one.
+std::filesystem::path BuiltinActionModelPath(const std::string& data_dir, const std::string& tracker = "annealed");
 
 }  // namespace anchoring::cli
 

@@ -115,7 +115,11 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
   pipeline::BuiltinActionModelOptions builtin;
   builtin.dataset.classifier = std::move(classifier);
   builtin.progress = [](const std::string& line) { std::cerr << line << "\n"; };
-  return pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir), builtin);
+  // Learnt from the trajectories of the filter the evaluation runs.
+  const std::string tracker = vm.count("tracker") ? vm["tracker"].as<std::string>() : "annealed";
+  if (!TrackerNamed(tracker, &builtin.dataset.perceiver.tracker))
+    return InvalidArgumentError("--tracker '" + tracker + "'; use " + kTrackerNames);
+  return pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir, tracker), builtin);
 }
 
 // anchord evaluate online-actions [--scenarios N] [--seed S] [--model-files M]:

@@ -35,8 +35,9 @@ Result<TrainedRun> TrainOne(const std::vector<learning::LabelledTrajectory>& epi
                             const learning::ProtocolOptions& protocol, int max_epochs,
                             const learning::ModelSize& size = {});
 
-/// The action model of --model-files, or the built-in one (loaded from the
-/// data directory, or trained there first: about 5 minutes).
+/// The action model of --model-files, or the built-in one for --tracker
+/// (loaded from the data directory, or trained there first on that
+/// filter's trajectories: about 11 minutes).
 Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
     const po::variables_map& flags, std::shared_ptr<const perception::Classifier> classifier,
     const std::string& data_dir);

@@ -37,7 +37,8 @@ struct ServeConfig {
   std::string classifier = "builtin";  // builtin, dnn or none
   perception::DnnClassifierOptions dnn;
   bool track = true;
-  perception::TrackerOptions tracker = perception::TrackerOptions::Annealed();  // --tracker
+  std::string tracker_name = "annealed";  // --tracker
+  perception::TrackerOptions tracker = perception::TrackerOptions::Annealed();
   std::string actions = "builtin";  // builtin, none, or a model file
   bool conceptnet_offline = false;
   std::string conceptnet_url;
@@ -126,8 +127,9 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
     ANCHORING_ASSIGN_OR_RETURN(c.dnn.mean, ParseMean(vm["dnn-mean"].as<std::string>()));
   }
   c.track = vm.count("no-tracking") == 0;
-  if (const std::string name = vm["tracker"].as<std::string>(); !TrackerNamed(name, &c.tracker))
-    return InvalidArgumentError("--tracker '" + name + "'; use " + kTrackerNames);
+  c.tracker_name = vm["tracker"].as<std::string>();
+  if (!TrackerNamed(c.tracker_name, &c.tracker))
+    return InvalidArgumentError("--tracker '" + c.tracker_name + "'; use " + kTrackerNames);
   c.actions = vm["actions"].as<std::string>();
   if (c.actions.empty()) return InvalidArgumentError("--actions is empty; give builtin, none or a model file");
   if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))
@@ -265,13 +267,13 @@ int RunServe(const po::variables_map& vm) {
   // Training jobs (POST /api/v1/models/train) save beside the built-in model,
   // and may add its data set to the user's labelled episodes.
   {
-    std::filesystem::path builtin = BuiltinActionModelPath(config.data_dir);
+    std::filesystem::path builtin = BuiltinActionModelPath(config.data_dir, config.tracker_name);
     engine_options.models_dir = builtin.parent_path().string();
     engine_options.builtin_dataset = builtin.replace_extension(".dataset.json").string();
   }
   engine_options.action_model_name = config.actions;
   if (config.actions == "builtin") {
-    const std::filesystem::path model = BuiltinActionModelPath(config.data_dir);
+    const std::filesystem::path model = BuiltinActionModelPath(config.data_dir, config.tracker_name);
     const perception::PerceiverOptions perceiver = engine_options.perceiver;
     engine_options.make_action_model = [model, perceiver](std::shared_ptr<const perception::Classifier> classifier,
                                                           std::stop_token stop)

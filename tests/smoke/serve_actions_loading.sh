@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # A first start: the built-in action model is not cached, so serve trains it
-# in the background while the daemon runs (one model per --tracker). Health and /actions say
-# "loading", and SIGTERM still stops anchord within a second (the data set
-# build stops at its next frame).
+# in the background while the daemon runs (one model per --tracker). Health
+# and /actions say "loading", and SIGTERM still stops anchord within a
+# second (the data set build stops at its next frame).
 ANCHORD=$1
 . "$(dirname "$0")/lib.sh"
 dir=$(mktemp -d)

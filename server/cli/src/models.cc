@@ -1,8 +1,9 @@
 // anchord models [--data-dir DIR] [--tracker annealed|single]: makes sure the
 // built-in models are in DIR/models, training what is missing on the
 // simulated kitchen: the classifier (about 20 s) and the action model for
-// that particle filter (about 11 min), as serve would at its first start. ./deploy/demo runs it before the daemon, so that the
-// demo recognises actions from its first minute.
+// that particle filter (about 11 min), as serve would at its first start.
+// ./deploy/demo runs it before the daemon, so that the demo recognises
+// actions from its first minute.
 #include <iostream>
 
 #include "anchoring/core/log.h"

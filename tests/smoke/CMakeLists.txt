@@ -11,9 +11,4 @@ endforeach()
 add_test(NAME smoke_api_integration
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api_integration.sh $<TARGET_FILE:anchord> ${ANCHORING_SHARED_DATA_DIR}
                  $<TARGET_FILE:anchord-planner>)
-# RUN_SERIAL: the daemon plays the kitchen in real time (30 Hz), and beside
-# another test on the machine's 2 cores it drops frames, so the anchors it
-# learns its two-episode model from, and the live stir answer, change
-# (README, Known gaps: it failed 1 of 4 whole `ctest -j2` runs in session 19
-# and the first of session 20, and passed alone).
-set_tests_properties(smoke_api_integration PROPERTIES LABELS smoke SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(smoke_api_integration PROPERTIES LABELS smoke SKIP_RETURN_CODE 77 TIMEOUT 300)

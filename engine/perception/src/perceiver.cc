@@ -493,8 +493,17 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       const std::size_t n = seg.clusters[own[t]].size();
       const bool whole = !shares[t] && n >= options_.refresh_size_ratio_min * m.model_pixels &&
                          n <= options_.refresh_size_ratio_max * m.model_pixels;
+      // Re-classified, a track does not cross between the hand and an
+      // object: the hand's cluster classified as an object is the hand
+      // holding it, and an object's classified as the hand is the object in
+      // the hand (issue 4, 2026-12-22: the hand's anchor renamed
+      // wooden_spoon, or the spoon's renamed hand, failed the live "which
+      // anchor is being stirred?").
       if (++m.frames_since_classified >= static_cast<std::uint64_t>(options_.reclassify_every_frames) && whole) {
-        m.categories = classify(own[t]);
+        std::vector<CategoryScore> categories = classify(own[t]);
+        const std::string& hand = options_.occluder_category;
+        if (m.categories.empty() || (TopCategory(m.categories) == hand) == (TopCategory(categories) == hand))
+          m.categories = std::move(categories);
         m.frames_since_classified = 0;
       }
       // A held track is not re-learnt: it lies still where its model fits,

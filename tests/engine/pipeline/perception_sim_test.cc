@@ -216,6 +216,40 @@ TEST(PerceptionSimTest, TheArmIsNotAnchoredAsAnObject) {
   EXPECT_GT(seeded->totals.hand_named_objects, 0);
 }
 
+// Re-classified, a track does not cross between the hand and an object: the
+// hand's cluster with the spoon merged in is at times classified as the
+// spoon, and the spoon's with the fist as the hand (issue 4, 2026-12-22: in
+// the daemon on sim:stir,pour, the hand's anchor was renamed wooden_spoon
+// and paired with every object as stirring, or the spoon's renamed hand,
+// and "which anchor is being stirred?" failed).
+TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
+  std::shared_ptr<const perception::Classifier> classifier = BuiltinClassifier(pipeline::ClassifierDataOptions{}.scenarios);
+  ASSERT_NE(classifier, nullptr);
+  int hands = 0, crossed = 0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    Result<sim::Scenario> scenario = sim::Scenario::Make("stir", seed);
+    ASSERT_TRUE(scenario.ok()) << scenario.status();
+    perception::Perceiver perceiver(perception::PerceiverOptions{}, classifier);
+    sim::Renderer renderer;
+    std::map<std::uint32_t, bool> is_hand;  // per track, as first named
+    for (int k = 0; k < scenario->FrameCount(30.0); ++k) {
+      Result<PerceptSet> set = perceiver.Perceive(sim::RenderScenarioFrame(*scenario, k, 30.0, renderer));
+      ASSERT_TRUE(set.ok()) << set.status();
+      for (const Percept& p : set->percepts) {
+        if (!p.track || p.categories.empty()) continue;
+        const bool hand = p.categories.front().category == "hand";
+        const auto [it, first] = is_hand.emplace(p.track->value(), hand);
+        if (first) hands += hand;
+        else if (it->second != hand && crossed++ == 0)
+          std::cout << "stir seed " << seed << " frame " << k << ": track " << p.track->value() << " named "
+                    << p.categories.front().category << "\n";
+      }
+    }
+  }
+  EXPECT_GT(hands, 0);
+  EXPECT_EQ(crossed, 0) << "percepts of a track named across the hand and an object";
+}
+
 // KNOWN FAILING (issue 4, 2026-12-18), README.md, Known gaps; with the
 // daemon's classifier: the tool the hand carries, 9 of 20 spoons and 3 of
 // 20 knives kept over seeds 1-20. Mostly covered by the hand, its filter

@@ -39,16 +39,16 @@ int UsageError(const char* command, const std::string& message) {
   return kExitUsage;
 }
 
-bool TrackerNamed(const std::string& name, perception::TrackerOptions* out) {
+Status TrackerNamed(const std::string& name, perception::TrackerOptions* out) {
   if (name == "single") *out = perception::TrackerOptions{};
   else if (name == "annealed") *out = perception::TrackerOptions::Annealed();
-  else return false;
-  return true;
+  else return InvalidArgumentError("--tracker '" + name + "'; use annealed or single");
+  return OkStatus();
 }
 
 std::optional<int> TrackerFromFlag(const char* command, const po::variables_map& vm, perception::TrackerOptions* out) {
-  const std::string name = vm["tracker"].as<std::string>();
-  if (!TrackerNamed(name, out)) return UsageError(command, "--tracker '" + name + "'; use " + kTrackerNames);
+  if (const Status named = TrackerNamed(vm["tracker"].as<std::string>(), out); !named.ok())
+    return UsageError(command, named.message());
   return std::nullopt;
 }
 

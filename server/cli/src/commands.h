@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "anchoring/core/status.h"
+
 namespace anchoring::perception {
 struct TrackerOptions;
 }
@@ -72,9 +74,9 @@ int UsageError(const char* command, const std::string& message);
 /// --tracker NAME (serve, bench perception, evaluate tracking, anchoring and
 /// online-actions): "annealed" (TrackerOptions::Annealed, PerceiverOptions'
 /// default) or "single" (TrackerOptions' own defaults: weighed once a frame).
-/// False, leaving *out alone, for another name.
-bool TrackerNamed(const std::string& name, perception::TrackerOptions* out);
-inline constexpr const char* kTrackerNames = "annealed or single";
+/// InvalidArgument ("--tracker 'NAME'; use annealed or single"), leaving
+/// *out alone, for another name.
+Status TrackerNamed(const std::string& name, perception::TrackerOptions* out);
 /// The flag itself: the usage error's exit code when it names neither.
 std::optional<int> TrackerFromFlag(const char* command, const po::variables_map& vm, perception::TrackerOptions* out);
 

@@ -117,8 +117,7 @@ Result<std::shared_ptr<const learning::LoadedModel>> LoadActionModel(
   builtin.progress = [](const std::string& line) { std::cerr << line << "\n"; };
   // Learnt from the trajectories of the filter the evaluation runs.
   const std::string tracker = vm.count("tracker") ? vm["tracker"].as<std::string>() : "annealed";
-  if (!TrackerNamed(tracker, &builtin.dataset.perceiver.tracker))
-    return InvalidArgumentError("--tracker '" + tracker + "'; use " + kTrackerNames);
+  ANCHORING_RETURN_IF_ERROR(TrackerNamed(tracker, &builtin.dataset.perceiver.tracker));
   return pipeline::LoadOrTrainBuiltinActionModel(BuiltinActionModelPath(data_dir, tracker), builtin);
 }
 

@@ -128,8 +128,7 @@ Result<ServeConfig> ServeConfigFrom(const po::variables_map& vm) {
   }
   c.track = vm.count("no-tracking") == 0;
   c.tracker_name = vm["tracker"].as<std::string>();
-  if (!TrackerNamed(c.tracker_name, &c.tracker))
-    return InvalidArgumentError("--tracker '" + c.tracker_name + "'; use " + kTrackerNames);
+  ANCHORING_RETURN_IF_ERROR(TrackerNamed(c.tracker_name, &c.tracker));
   c.actions = vm["actions"].as<std::string>();
   if (c.actions.empty()) return InvalidArgumentError("--actions is empty; give builtin, none or a model file");
   if (c.actions != "builtin" && c.actions != "none" && !std::filesystem::is_regular_file(c.actions))

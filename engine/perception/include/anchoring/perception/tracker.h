@@ -98,12 +98,17 @@ struct TrackerOptions {
   /// the best match in the 3x3 pixels about its projection. It keeps more
   /// of the tools the hand carries than the struct's defaults (the
   /// single-layer filter), at about 5 times their cost, and is the
-  /// Perceiver's default (README, Known gaps).
+  /// Perceiver's default (README, Known gaps). It weighs a frame while 10%
+  /// of its model shows, not 25%: a knife shows 15-18% of itself while the
+  /// fist lifts it (issue 4, 2026-12-22, `anchord evaluate tracking
+  /// --scenarios 20`: 59 of 80 kept against 55 on seeds 1-20, 51 against 49
+  /// on seeds 21-40).
   static TrackerOptions Annealed() {
     TrackerOptions o;
     o.particles = 100;
     o.annealing_layers = 3;
     o.search_radius_px = 1;
+    o.min_visible_fraction = 0.10f;
     return o;
   }
 };

@@ -4,8 +4,10 @@
 //    <= 1 cm (against the centroid of the object's truly visible points);
 //  - the tracker keeps the manipulated objects through contact (the spoon in
 //    the bowl, the knife in the lemon) and the hand's occlusions, with a
-//    median displacement error <= 1.5 cm, and never loses them. On seed 5
-//    only: other seeds lose the spoon and the knife (README.md, Known gaps).
+//    median displacement error <= 1.5 cm, and never loses them: asserted
+//    for the lemon and the bowl on seeds 1-3. The tool the hand carries is
+//    not kept on every seed (the disabled tests at the end; README.md,
+//    Known gaps).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -250,12 +252,13 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
   EXPECT_EQ(crossed, 0) << "percepts of a track named across the hand and an object";
 }
 
-// KNOWN FAILING (issue 4, 2026-12-18), README.md, Known gaps; with the
-// daemon's classifier: the tool the hand carries, 9 of 20 spoons and 3 of
-// 20 knives kept over seeds 1-20. Mostly covered by the hand, its filter
-// only predicts while the hand lifts it away (the lifted tool hides where it
-// lay), and the tool that shows again in the hand is lost in the hand's
-// cluster.
+// KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
+// classifier and filter: the tool the hand carries, 14 of 20 spoons and 6
+// of 20 knives kept over seeds 1-20 (2026-12-22; of seeds 1-3, stir seed 3
+// and slice seeds 1 and 2 are not kept). Mostly covered by the fist while
+// it is lifted, the tool's track is left behind or slides onto the arm, and
+// the tool that shows again in the hand is seldom split off the hand's
+// cluster: the footprints about it count its pixels as explained.
 TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

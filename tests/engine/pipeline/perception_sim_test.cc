@@ -227,11 +227,12 @@ TEST(PerceptionSimTest, TheArmIsNotAnchoredAsAnObject) {
 TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
   std::shared_ptr<const perception::Classifier> classifier = BuiltinClassifier(pipeline::ClassifierDataOptions{}.scenarios);
   ASSERT_NE(classifier, nullptr);
+  const perception::PerceiverOptions options;
   int hands = 0, crossed = 0;
   for (std::uint64_t seed : {1, 2, 3}) {
     Result<sim::Scenario> scenario = sim::Scenario::Make("stir", seed);
     ASSERT_TRUE(scenario.ok()) << scenario.status();
-    perception::Perceiver perceiver(perception::PerceiverOptions{}, classifier);
+    perception::Perceiver perceiver(options, classifier);
     sim::Renderer renderer;
     std::map<std::uint32_t, bool> is_hand;  // per track, as first named
     for (int k = 0; k < scenario->FrameCount(30.0); ++k) {
@@ -239,7 +240,7 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
       ASSERT_TRUE(set.ok()) << set.status();
       for (const Percept& p : set->percepts) {
         if (!p.track || p.categories.empty()) continue;
-        const bool hand = p.categories.front().category == "hand";
+        const bool hand = p.categories.front().category == options.occluder_category;
         const auto [it, first] = is_hand.emplace(p.track->value(), hand);
         if (first) hands += hand;
         else if (it->second != hand && crossed++ == 0)

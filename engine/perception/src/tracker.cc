@@ -37,6 +37,33 @@ Eigen::Vector2f Chroma(const Rgb8& c) {
   return Eigen::Vector2f(c.r / sum, c.g / sum);
 }
 
+// The mean of r, g and b, plus kBrightnessFloor for the sensor's noise in
+// the dark (TrackerOptions::max_brightness_ratio).
+constexpr float kBrightnessFloor = 10.0f;
+float Brightness(const Rgb8& c) { return (static_cast<float>(c.r) + c.g + c.b) / 3.0f + kBrightnessFloor; }
+
+// What tells colours apart besides their chromaticity, in Brightness()
+// units (TrackerOptions::dark_brightness and max_brightness_ratio).
+struct ColourRule {
+  float dark = 0;       // under this, a colour is dark
+  float max_ratio = 0;  // 0: chromaticity alone
+};
+
+ColourRule ColourRuleOf(const TrackerOptions& o) {
+  return ColourRule{o.dark_brightness + kBrightnessFloor, o.max_brightness_ratio};
+}
+
+// The squared chromaticity difference between a model point and an
+// observation; infinite (no match) when one is dark and the other more than
+// max_ratio times brighter.
+float ColourDistance2(const Eigen::Vector2f& model_chroma, float model_brightness, const Eigen::Vector2f& seen_chroma,
+                      float seen_brightness, const ColourRule& rule) {
+  if (rule.max_ratio > 0 && std::min(seen_brightness, model_brightness) < rule.dark &&
+      (seen_brightness > rule.max_ratio * model_brightness || model_brightness > rule.max_ratio * seen_brightness))
+    return std::numeric_limits<float>::infinity();
+  return (seen_chroma - model_chroma).squaredNorm();
+}
+
 // The cost of a model point against the frame, and what it says.
 enum class Evidence { kInlier, kOutlier, kOccluded, kUnknown };
 
@@ -69,7 +96,8 @@ struct TrackerPool::Filter {
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();  // estimate, relative to the model
   Eigen::Vector3f angular_velocity = Eigen::Vector3f::Zero();      // rotation vector per frame
   std::vector<Eigen::Vector3f> model;   // offsets from the centroid
-  std::vector<Eigen::Vector2f> chroma;  // model point colours
+  std::vector<Eigen::Vector2f> chroma;  // model point colours: chromaticity
+  std::vector<float> brightness;        // and Brightness()
   std::vector<Pose> particles;
   std::vector<float> log_weights;
   Eigen::Vector3d still_sum = Eigen::Vector3d::Zero();  // of the estimates since it has been still
@@ -120,6 +148,7 @@ class Table {
 struct Observed {
   const Frame& frame;
   const std::vector<Eigen::Vector2f>& chroma;
+  const std::vector<float>& brightness;
   const std::vector<Eigen::Vector3f>& objects;
 };
 
@@ -138,6 +167,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& se
   const float inlier_d2 = 4.0f * o.distance_sigma_m * o.distance_sigma_m;
   const float inlier_c2 = 4.0f * o.color_sigma * o.color_sigma;
   const int radius = o.search_radius_px;
+  const ColourRule colours = ColourRuleOf(o);
   for (std::size_t i = 0; i < f.model.size(); ++i) {
     const Eigen::Vector3f p = pose.t + rotation * f.model[i];
     if (!(p.z() > 0.05f)) {
@@ -176,7 +206,8 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& se
     bool found = !bare;  // an observation that is not the bare table
     if (!bare) {
       d2 = (obs - p).squaredNorm();
-      c2 = (Chroma(frame.colors[pixel]) - f.chroma[i]).squaredNorm();
+      c2 = ColourDistance2(f.chroma[i], f.brightness[i], Chroma(frame.colors[pixel]), Brightness(frame.colors[pixel]),
+                           colours);
       best = std::min(d2 * inv_d2, kTruncation) + std::min(c2 * inv_c2, kTruncation);
     }
     if (radius > 0) {
@@ -187,7 +218,8 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& se
           const float dd = (seen.objects[q] - p).squaredNorm();
           const float cost_d = std::min(dd * inv_d2, kTruncation);
           if (!(cost_d < best)) continue;  // also NaN: no point, or the bare table
-          const float cc = (seen.chroma[q] - f.chroma[i]).squaredNorm();
+          const float cc =
+              ColourDistance2(f.chroma[i], f.brightness[i], seen.chroma[q], seen.brightness[q], colours);
           const float c = cost_d + std::min(cc * inv_c2, kTruncation);
           if (c < best) {
             best = c;
@@ -233,6 +265,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
   const Eigen::Vector3f centroid = (sum / n).cast<float>();
   f.model.clear();
   f.chroma.clear();
+  f.brightness.clear();
   // A strided sample with a random phase covers the whole cluster evenly.
   const double stride = std::max(1.0, static_cast<double>(pixels.size()) / model_points);
   double at = Uniform(rng) * stride;
@@ -243,6 +276,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
     if (!std::isfinite(p.z())) continue;
     f.model.push_back(p - centroid);
     f.chroma.push_back(Chroma(frame.colors[i]));
+    f.brightness.push_back(Brightness(frame.colors[i]));
   }
   *centroid_out = centroid;
 }
@@ -318,15 +352,17 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   const Table table(table_plane_, options_);
   if (!filters_.empty() && options_.search_radius_px > 0) {
     chroma_.resize(frame.colors.size());
+    brightness_.resize(frame.colors.size());
     objects_.resize(frame.points.size());
     const Eigen::Vector3f none = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
     for (std::size_t i = 0; i < frame.points.size(); ++i) {
       chroma_[i] = Chroma(frame.colors[i]);
+      brightness_[i] = Brightness(frame.colors[i]);
       const Eigen::Vector3f& p = frame.points[i];
       objects_[i] = std::isfinite(p.z()) && !table.Bare(p) ? p : none;
     }
   }
-  const Observed seen{frame, chroma_, objects_};
+  const Observed seen{frame, chroma_, brightness_, objects_};
   const int n = options_.particles;
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   auto update = [&](Filter& f) {
@@ -504,6 +540,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
   const Table table(table_plane_, options_);
+  const ColourRule colours = ColourRuleOf(options_);
   pixels.reserve(it->model.size());
   const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
@@ -513,9 +550,11 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
     const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
     if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
     const int pixel = v * frame.width + u;
+    const std::size_t i = static_cast<std::size_t>(&offset - it->model.data());
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&
-        (Chroma(frame.colors[pixel]) - it->chroma[&offset - it->model.data()]).squaredNorm() <= max_c2 &&
+        ColourDistance2(it->chroma[i], it->brightness[i], Chroma(frame.colors[pixel]), Brightness(frame.colors[pixel]),
+                        colours) <= max_c2 &&
         !table.Bare(obs))
       pixels.push_back(pixel);
   }

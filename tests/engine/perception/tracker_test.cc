@@ -258,6 +258,63 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
   EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
 }
 
+// A black knife handle has the chromaticity of the skin. The daemon's
+// filter (TrackerOptions::Annealed) tells a dark colour from one over 3
+// times brighter, so the handle does not match the hand that covers it,
+// though it still matches itself twice as brightly lit; and a bright grey
+// still matches itself 3.6 times darker (shading), as it is not dark.
+// By chromaticity alone, the hand matches the handle.
+TEST(TrackerPoolTest, ABlackHandleIsNotTheSkinOfItsChromaticity) {
+  const Rgb8 black{30, 24, 20}, lit_black{60, 48, 40}, skin{220, 170, 140};
+  const Rgb8 white{240, 240, 240}, shaded_white{60, 60, 60};
+  auto footprint = [&](float max_ratio, const Rgb8& learnt, const Rgb8& seen) {
+    TrackerOptions options = TrackerOptions::Annealed();
+    options.max_brightness_ratio = max_ratio;
+    TrackerPool pool(options);
+    Patch patch{{0.0f, 0.0f}, 0.04f, 1.0f, learnt};
+    const Frame first = Render({patch});
+    const TrackId id = pool.Seed(first, PixelsAt(first, 1.0f));
+    patch.color = seen;
+    return pool.Footprint(id, Render({patch})).size();
+  };
+  const float ratio = TrackerOptions::Annealed().max_brightness_ratio;
+  ASSERT_GT(ratio, 0.0f);
+  const std::size_t all = static_cast<std::size_t>(0.9 * TrackerOptions::Annealed().model_points);
+  EXPECT_GE(footprint(ratio, black, black), all);
+  EXPECT_GE(footprint(ratio, black, lit_black), all);
+  EXPECT_EQ(footprint(ratio, black, skin), 0u);
+  EXPECT_EQ(footprint(ratio, skin, black), 0u);
+  EXPECT_GE(footprint(ratio, white, shaded_white), all);
+  EXPECT_GE(footprint(0.0f, black, skin), all) << "by chromaticity alone, the skin is the handle";
+}
+
+// A black object at rest, pushed along by a hand of its chromaticity that
+// takes its place: the daemon's filter sees the skin contradict it there
+// and follows the object; by chromaticity alone the hand fits it where it
+// lay, and the track stays behind, held.
+TEST(TrackerPoolTest, FollowsABlackObjectThatTheHandPushesAway) {
+  auto end_x = [](float max_ratio) {
+    TrackerOptions options = TrackerOptions::Annealed();
+    options.max_brightness_ratio = max_ratio;
+    TrackerPool pool(options);
+    Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, Rgb8{30, 24, 20}};
+    Patch hand{{-0.08f, 0.0f}, 0.04f, 1.0f, Rgb8{220, 170, 140}};
+    const Frame first = Render({box});
+    pool.Seed(first, PixelsAt(first, 1.0f));
+    for (int i = 0; i < 15; ++i) pool.Update(Render({box}));
+    EXPECT_TRUE(pool.tracks()[0].held);
+    for (int i = 1; i <= 20; ++i) {
+      box.center.x() = 0.005f * i;
+      hand.center.x() = box.center.x() - 0.08f;
+      pool.Update(Render({box, hand}));
+    }
+    EXPECT_TRUE(pool.DropLost().empty());
+    return pool.tracks()[0].position.x();
+  };
+  EXPECT_NEAR(end_x(TrackerOptions::Annealed().max_brightness_ratio), 0.10f, kFollowTolerance);
+  EXPECT_NEAR(end_x(0.0f), 0.0f, kFollowTolerance) << "by chromaticity alone, it stays where it lay";
+}
+
 // A thin object the colour of the table (a wooden spoon on a wooden table),
 // lifted away: its model still fits the bare table under it within the
 // depth noise, and only knowing the table says it is gone. Here the grey

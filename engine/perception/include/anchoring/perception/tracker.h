@@ -69,6 +69,16 @@ struct TrackerOptions {
   float rotation_sigma_rad = 0.04f;    // random-walk std of the rotation per frame and axis (2.3 degrees)
   float distance_sigma_m = 0.008f;     // std of a model point's 3D distance to its observation
   float color_sigma = 0.12f;           // std of the chromaticity difference (r, g of r+g+b)
+  // Chromaticity is noise in the dark: a black knife handle has the skin's
+  // (0.39, 0.32 against 0.42, 0.32), and a knife's filter slid onto the hand
+  // that covered it. So a model point and an observation of which one is
+  // dark (the mean of r, g and b under dark_brightness, 0-255) and the other
+  // more than max_brightness_ratio times brighter (each plus 10, the
+  // sensor's noise) do not match in colour, whatever their chromaticity.
+  // Shading within the ratio, and among bright colours, costs nothing.
+  // 0: chromaticity alone.
+  float max_brightness_ratio = 0.0f;
+  float dark_brightness = 50.0f;
   float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
   float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
@@ -102,13 +112,17 @@ struct TrackerOptions {
   /// of its model shows, not 25%: a knife shows 15-18% of itself while the
   /// fist lifts it (issue 4, 2026-12-22, `anchord evaluate tracking
   /// --scenarios 20`: 59 of 80 kept against 55 on seeds 1-20, 51 against 49
-  /// on seeds 21-40).
+  /// on seeds 21-40). And it tells a dark colour from one 3 times
+  /// brighter (issue 4, 2026-12-23, the same command: 61 of 80 kept against
+  /// 59, knives 12 against 6; 59 against 51 on seeds 21-40, knives 11
+  /// against 4).
   static TrackerOptions Annealed() {
     TrackerOptions o;
     o.particles = 100;
     o.annealing_layers = 3;
     o.search_radius_px = 1;
     o.min_visible_fraction = 0.10f;
+    o.max_brightness_ratio = 3.0f;
     return o;
   }
 };
@@ -187,8 +201,9 @@ class TrackerPool {
   Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
   std::vector<Filter> filters_;
   // For search_radius_px > 0, prepared by Update: the frame's chromaticity
-  // per pixel, and its points with NaN on the bare table.
+  // and brightness per pixel, and its points with NaN on the bare table.
   std::vector<Eigen::Vector2f> chroma_;
+  std::vector<float> brightness_;
   std::vector<Eigen::Vector3f> objects_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace anchoring::perception {
@@ -309,7 +310,7 @@ TEST(TrackerPoolTest, FollowsABlackObjectThatTheHandPushesAway) {
       pool.Update(Render({box, hand}));
     }
     EXPECT_TRUE(pool.DropLost().empty());
-    return pool.tracks()[0].position.x();
+    return pool.size() == 1 ? pool.tracks()[0].position.x() : std::numeric_limits<float>::quiet_NaN();
   };
   EXPECT_NEAR(end_x(TrackerOptions::Annealed().max_brightness_ratio), 0.10f, kFollowTolerance);
   EXPECT_NEAR(end_x(0.0f), 0.0f, kFollowTolerance) << "by chromaticity alone, it stays where it lay";

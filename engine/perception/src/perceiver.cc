@@ -206,6 +206,22 @@ float ClusterGap(const Frame& frame, const std::vector<int>& a, const std::vecto
   return std::sqrt(best);
 }
 
+// Whether at least half of a footprint's pixels are points above the table,
+// within the segmenter's height band (objects, not the table top: the
+// segmenter's MinObjectHeight), whether or not it made a cluster of them.
+bool MostlyAboveTable(const Frame& frame, const std::vector<int>& footprint, const std::optional<Plane>& table,
+                      const SegmenterOptions& segmenter) {
+  if (!table || footprint.empty()) return false;
+  const Eigen::Vector4f& plane = table->coefficients;
+  std::size_t above = 0;
+  for (int pixel : footprint) {
+    const Eigen::Vector3f& p = frame.points[pixel];
+    const float height = plane.head<3>().dot(p) + plane[3];
+    above += height >= MinObjectHeight(segmenter, p.z()) && height <= segmenter.max_height_above_table_m;
+  }
+  return 2 * above >= footprint.size();
+}
+
 }  // namespace
 
 // What a track remembers of its object between frames.
@@ -530,8 +546,13 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
                               s.support >= options_.tracker.min_support;
     // A visible track that explains no cluster for a while has slid off its
     // object onto what the segmentation calls background (a thin knife's
-    // model fits the bare table once the knife is lifted): drop it.
-    m.frames_unclaimed = alone_unseen ? m.frames_unclaimed + 1 : 0;
+    // model fits the bare table once the knife is lifted): drop it. Not while
+    // its footprint lies above the table: there it is on a piece of its
+    // object too small to be a cluster (the handle of a spoon in a bowl,
+    // between the rim and the hand). Issue 4, 2026-12-24: stir seeds 10, 29
+    // and 40 dropped the spoon so, its median error until then under 3 mm.
+    const bool off_objects = alone_unseen && !MostlyAboveTable(frame, footprints[t], seg.table, options_.segmenter);
+    m.frames_unclaimed = off_objects ? m.frames_unclaimed + 1 : 0;
     if (m.frames_unclaimed > options_.max_unclaimed_frames) {
       pool_.Drop(s.id);
       Retire(s.id);

@@ -20,16 +20,6 @@ namespace anchoring::perception {
 
 namespace {
 
-// The height above the table from which a point is an object's: the
-// configured floor, or three times the sensor's depth noise at that range
-// when that is more (Nguyen, Izadi and Lovell 2012: sigma_z = 1.2 mm +
-// 1.9 mm (z - 0.4 m)^2 for a Kinect-class sensor; 7.3 mm at 1.2 m, 18 mm at
-// 2 m), so that a far, noisy table is not an object.
-float MinHeight(const anchoring::perception::SegmenterOptions& o, float z) {
-  const float dz = z - 0.4f;
-  return std::max(o.min_height_above_table_m, 3.0f * (0.0012f + 0.0019f * dz * dz));
-}
-
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Normals = pcl::PointCloud<pcl::Normal>;
 using Labels = pcl::PointCloud<pcl::Label>;
@@ -51,6 +41,13 @@ double MillisecondsSince(std::chrono::steady_clock::time_point start) {
 float Height(const Eigen::Vector4f& plane, const Eigen::Vector3f& p) { return plane.head<3>().dot(p) + plane[3]; }
 
 }  // namespace
+
+// Nguyen, Izadi and Lovell 2012: sigma_z = 1.2 mm + 1.9 mm (z - 0.4 m)^2 for a
+// Kinect-class sensor; three of them are 7.3 mm at 1.2 m, 18 mm at 2 m.
+float MinObjectHeight(const SegmenterOptions& o, float z) {
+  const float dz = z - 0.4f;
+  return std::max(o.min_height_above_table_m, 3.0f * (0.0012f + 0.0019f * dz * dz));
+}
 
 // Buffers kept from one frame to the next. PCL's stages take shared pointers,
 // so the clouds live in shared_ptrs that never leave this struct.
@@ -254,7 +251,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   for (std::size_t i = 0; i < grid_size; ++i) {
     const pcl::PointXYZ& p = (*s.cloud)[i];
     const float h = Height(plane, p.getVector3fMap());
-    const bool on_table = h >= MinHeight(o, p.z) && h <= o.max_height_above_table_m;  // false for NaN
+    const bool on_table = h >= MinObjectHeight(o, p.z) && h <= o.max_height_above_table_m;  // false for NaN
     (*s.candidates)[i] = on_table ? p : pcl::PointXYZ(kNan, kNan, kNan);
   }
   s.comparator->setInputCloud(s.candidates);
@@ -375,7 +372,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
         }
         if (id == 0) continue;
         const float h = Height(plane, p);
-        if (h >= MinHeight(o, p.z()) && h <= o.max_height_above_table_m) s.groups[id].push_back(index);
+        if (h >= MinObjectHeight(o, p.z()) && h <= o.max_height_above_table_m) s.groups[id].push_back(index);
       }
     }
     internal::SetClustersFromGroups(s.groups, frame.pixel_count(), out);

@@ -13,3 +13,5 @@ anchoring_add_test(perception_description_test SRCS description_test.cc
 anchoring_add_test(perception_real_clouds_test SRCS real_clouds_test.cc
                    DEPS anchoring::perception anchoring::sensor pcl_common pcl_io LABEL unit)
 target_include_directories(perception_real_clouds_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+anchoring_add_test(perception_perceiver_test SRCS perceiver_test.cc
+                   DEPS anchoring::perception perception_synthetic_table LABEL unit)

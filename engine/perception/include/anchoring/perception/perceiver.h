@@ -78,7 +78,8 @@ struct PerceiverOptions {
   int reclassify_every_frames = 5;
   float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
-  int max_unclaimed_frames = 10;        // a visible track in no cluster for longer is dropped (it left its object)
+  int max_unclaimed_frames = 10;        // a visible track in no cluster, its footprint not above the table, for
+                                        // longer is dropped (it left its object for the table or background)
   bool join_parts = true;               // two same-category clusters this near, whose union the classifier calls
   float part_gap_m = 0.12f;             // that category at least as confidently, are one object (and one track)
 };

@@ -166,6 +166,12 @@ struct Segmentation {
   StageTimes times;
 };
 
+/// The height above the table from which a point at depth `z` (metres) is an
+/// object's: min_height_above_table_m, or three times the sensor's depth
+/// noise at that range when that is more (Nguyen, Izadi and Lovell 2012), so
+/// that a far, noisy table is not an object.
+float MinObjectHeight(const SegmenterOptions& options, float z);
+
 class Segmenter {
  public:
   /// Throws ProgrammerError naming the value when an option is out of range

@@ -1,0 +1,70 @@
+// The Perceiver on synthetic tables (no classifier): how tracks and clusters
+// are associated.
+#include "anchoring/perception/perceiver.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "synthetic_table.h"
+
+namespace anchoring::perception {
+namespace {
+
+using testing::SyntheticBox;
+using testing::SyntheticTable;
+
+// Issue 4, 2026-12-24: a track whose footprint lies on a piece of its object
+// too small to be a cluster (the handle of a spoon between a bowl's rim and
+// the hand) is not in "no cluster" the way a track that slid onto the bare
+// table is: it keeps its object however long that lasts. Here a board
+// floating above the segmenter's height band (no object, no cluster) hides
+// all but a strip of a box: the strip is under min_cluster_points, yet more
+// than the filter's visible floor of the box's model.
+TEST(PerceiverTest, KeepsATrackOnAPieceOfItsObjectTooSmallToBeACluster) {
+  PerceiverOptions options;
+  SyntheticTable scene;
+  SyntheticBox box;
+  box.center = Eigen::Vector2f(0.0f, 0.8f);
+  box.size = Eigen::Vector3f(0.06f, 0.06f, 0.06f);
+  scene.boxes = {box};
+  std::vector<int> labels;
+  const Frame whole = scene.Render(&labels);
+  const std::size_t box_pixels = testing::PixelsOf(labels, 1).size();
+
+  // The board: level, above max_height_above_table_m, its far edge placed so
+  // that a strip of the box's top shows beyond it.
+  SyntheticBox board;
+  board.size = Eigen::Vector3f(0.5f, 0.3f, 0.01f);
+  board.base = options.segmenter.max_height_above_table_m + 0.05f;
+  board.colour = Rgb8{60, 160, 60};
+  SyntheticTable hidden = scene;
+  std::size_t strip = 0;
+  for (float y = 0.45f; y > 0.15f; y -= 0.001f) {
+    board.center = Eigen::Vector2f(0.0f, y);
+    hidden.boxes = {box, board};
+    hidden.Render(&labels);
+    strip = testing::PixelsOf(labels, 1).size();
+    if (strip < static_cast<std::size_t>(options.segmenter.min_cluster_points) * 9 / 10) break;
+  }
+  const Frame covered = hidden.Render(&labels);
+  ASSERT_LT(strip, static_cast<std::size_t>(options.segmenter.min_cluster_points));
+  ASSERT_GT(strip, box_pixels / 4) << "the strip shows too little of the box for its filter to weigh it";
+
+  Perceiver perceiver(options, nullptr);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(perceiver.Perceive(whole).ok());
+  ASSERT_EQ(perceiver.tracks().size(), 1u);
+  const TrackId id = perceiver.tracks()[0].id;
+  const Eigen::Vector3f where = perceiver.tracks()[0].position;
+  for (int i = 0; i < 3 * options.max_unclaimed_frames; ++i) {
+    Result<PerceptSet> set = perceiver.Perceive(covered);
+    ASSERT_TRUE(set.ok()) << set.status();
+    ASSERT_EQ(perceiver.tracks().size(), 1u) << "frame " << i << " under the board";
+    EXPECT_EQ(perceiver.tracks()[0].id, id);
+    EXPECT_GE(perceiver.tracks()[0].visible, options.tracker.min_visible_fraction);
+  }
+  EXPECT_LT((perceiver.tracks()[0].position - where).norm(), 0.01f) << "the box did not move";
+}
+
+}  // namespace
+}  // namespace anchoring::perception

@@ -254,8 +254,8 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
 }
 
 // KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
-// classifier and filter: the tool the hand carries, 10 of 20 spoons and 12
-// of 20 knives kept over seeds 1-20 (2026-12-23; of seeds 1-3, stir seed 3
+// classifier and filter: the tool the hand carries, 13 of 20 spoons and 12
+// of 20 knives kept over seeds 1-20 (2026-12-24; of seeds 1-3, stir seed 3
 // and slice seeds 1 and 2 are not kept). Mostly covered by the fist while
 // it is lifted, the tool's track is left behind or slides onto the arm, and
 // the tool that shows again in the hand is seldom split off the hand's

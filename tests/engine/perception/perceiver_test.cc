@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
+#include <vector>
 
 #include "synthetic_table.h"
 
@@ -32,8 +32,8 @@ TEST(PerceiverTest, KeepsATrackOnAPieceOfItsObjectTooSmallToBeACluster) {
   const Frame whole = scene.Render(&labels);
   const std::size_t box_pixels = testing::PixelsOf(labels, 1).size();
 
-  // The board: level, above max_height_above_table_m, its far edge placed so
-  // that a strip of the box's top shows beyond it.
+  // The board: level, above max_height_above_table_m, placed so that only a
+  // strip of the box shows beyond its edge.
   SyntheticBox board;
   board.size = Eigen::Vector3f(0.5f, 0.3f, 0.01f);
   board.base = options.segmenter.max_height_above_table_m + 0.05f;

@@ -206,19 +206,14 @@ float ClusterGap(const Frame& frame, const std::vector<int>& a, const std::vecto
   return std::sqrt(best);
 }
 
-// Whether at least half of a footprint's pixels are points above the table,
-// within the segmenter's height band (objects, not the table top: the
-// segmenter's MinObjectHeight), whether or not it made a cluster of them.
+// Whether at least half of a footprint's pixels are points where the
+// segmenter takes objects (InObjectBand: above the table, not its top),
+// whether or not it made a cluster of them.
 bool MostlyAboveTable(const Frame& frame, const std::vector<int>& footprint, const std::optional<Plane>& table,
                       const SegmenterOptions& segmenter) {
   if (!table || footprint.empty()) return false;
-  const Eigen::Vector4f& plane = table->coefficients;
   std::size_t above = 0;
-  for (int pixel : footprint) {
-    const Eigen::Vector3f& p = frame.points[pixel];
-    const float height = plane.head<3>().dot(p) + plane[3];
-    above += height >= MinObjectHeight(segmenter, p.z()) && height <= segmenter.max_height_above_table_m;
-  }
+  for (int pixel : footprint) above += InObjectBand(segmenter, table->coefficients, frame.points[pixel]);
   return 2 * above >= footprint.size();
 }
 

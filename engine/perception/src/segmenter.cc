@@ -44,9 +44,11 @@ float Height(const Eigen::Vector4f& plane, const Eigen::Vector3f& p) { return pl
 
 // Nguyen, Izadi and Lovell 2012: sigma_z = 1.2 mm + 1.9 mm (z - 0.4 m)^2 for a
 // Kinect-class sensor; three of them are 7.3 mm at 1.2 m, 18 mm at 2 m.
-float MinObjectHeight(const SegmenterOptions& o, float z) {
-  const float dz = z - 0.4f;
-  return std::max(o.min_height_above_table_m, 3.0f * (0.0012f + 0.0019f * dz * dz));
+bool InObjectBand(const SegmenterOptions& o, const Eigen::Vector4f& plane, const Eigen::Vector3f& p) {
+  const float dz = p.z() - 0.4f;
+  const float h = Height(plane, p);
+  return h >= std::max(o.min_height_above_table_m, 3.0f * (0.0012f + 0.0019f * dz * dz)) &&
+         h <= o.max_height_above_table_m;
 }
 
 // Buffers kept from one frame to the next. PCL's stages take shared pointers,
@@ -250,8 +252,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
   s.candidates->is_dense = false;
   for (std::size_t i = 0; i < grid_size; ++i) {
     const pcl::PointXYZ& p = (*s.cloud)[i];
-    const float h = Height(plane, p.getVector3fMap());
-    const bool on_table = h >= MinObjectHeight(o, p.z) && h <= o.max_height_above_table_m;  // false for NaN
+    const bool on_table = InObjectBand(o, plane, p.getVector3fMap());
     (*s.candidates)[i] = on_table ? p : pcl::PointXYZ(kNan, kNan, kNan);
   }
   s.comparator->setInputCloud(s.candidates);
@@ -371,8 +372,7 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
           }
         }
         if (id == 0) continue;
-        const float h = Height(plane, p);
-        if (h >= MinObjectHeight(o, p.z()) && h <= o.max_height_above_table_m) s.groups[id].push_back(index);
+        if (InObjectBand(o, plane, p)) s.groups[id].push_back(index);
       }
     }
     internal::SetClustersFromGroups(s.groups, frame.pixel_count(), out);

@@ -166,11 +166,13 @@ struct Segmentation {
   StageTimes times;
 };
 
-/// The height above the table from which a point at depth `z` (metres) is an
-/// object's: min_height_above_table_m, or three times the sensor's depth
-/// noise at that range when that is more (Nguyen, Izadi and Lovell 2012), so
-/// that a far, noisy table is not an object.
-float MinObjectHeight(const SegmenterOptions& options, float z);
+/// Whether a camera-frame point lies where the segmenter takes points for
+/// objects: above the table `plane` (n·p + d, n up) by at least
+/// min_height_above_table_m, or three times the sensor's depth noise at its
+/// depth when that is more (Nguyen, Izadi and Lovell 2012), so that a far,
+/// noisy table is not an object; and at most max_height_above_table_m.
+/// False for a NaN point.
+bool InObjectBand(const SegmenterOptions& options, const Eigen::Vector4f& plane, const Eigen::Vector3f& p);
 
 class Segmenter {
  public:

@@ -96,9 +96,10 @@ api models.sh | jq -e --arg m "trained-$id" '.active.name == $m and .active.stat
 
 step "ask which anchor is being stirred, in a later round's stir"
 # Ask during the circling of the first stir round that starts after the new
-# model took over (rounds are seeds 2, 3, ...), so that the live pair is the
-# spoon's and not a pour the two-episode model might misread (under load the
-# job can end in any part of a round).
+# model took over (rounds are seeds 2, 3, ...), so that the model reads the
+# spoon's pair from its start, as it learnt it (under load the job can end in
+# any part of a round; a pair the model took over in the middle of the stir's
+# approach read pour in two of the three runs looked at, 2026-12-24).
 # The model has two episodes to learn from, so it may misread one round, and
 # perception may misread one too (stir seed 2's white sleeve was anchored as
 # two soup bowls, the pair recognised as stirring, until the classifier knew
@@ -122,10 +123,11 @@ good=no
 for seed in 2 3 4 5; do
   s_truth=$("$ANCHORD" simulate --scenario stir --seed $seed --truth-only)
   p_truth=$("$ANCHORD" simulate --scenario pour --seed $seed --truth-only)
+  round_start=$start
   ask_at=$(jq -n --argjson s "$start" --argjson t "$s_truth" '$s + $t.action_window.start + 1.5')
   start=$(jq -n --argjson s "$start" --argjson a "$s_truth" --argjson b "$p_truth" '$s + $a.duration + $b.duration')
   now=$(api health.sh | jq '.last_frame_stamp')
-  jq -en --argjson a "$ask_at" --argjson n "$now" '$a > $n + 1' >/dev/null || continue
+  jq -en --argjson r "$round_start" --argjson n "$now" '$r > $n + 0.5' >/dev/null || continue
   for _ in $(seq 900); do
     last=$(api health.sh | jq '.last_frame_stamp')
     jq -en --argjson l "$last" --argjson a "$ask_at" '$l >= $a' >/dev/null && break

@@ -65,19 +65,26 @@ const char* RecognizerEventName(RecognizerEvent::Kind kind) {
 }
 
 std::vector<RecognizerEvent> ActionRecognizer::ContinueFrom(ActionRecognizer& previous, double t) {
-  std::vector<RecognizerEvent> ended;
-  for (Pair& pair : previous.pairs_) {
-    pair.out.end = t;
-    if (pair.announced < 0) continue;  // never announced: nobody heard of it
-    ended.push_back({RecognizerEvent::Kind::kEnd, pair.out});
-    previous.finished_.push_back(pair.out);
-  }
-  previous.pairs_.clear();
+  std::vector<RecognizerEvent> ended = previous.Restart(t);
   if (previous.model_->classes == model_->classes) {
     finished_ = previous.finished_;
     while (finished_.size() > options_.keep_finished) finished_.pop_front();
   }
   next_id_ = std::max(next_id_, previous.next_id_);
+  return ended;
+}
+
+std::vector<RecognizerEvent> ActionRecognizer::Restart(double t) {
+  std::vector<RecognizerEvent> ended;
+  for (Pair& pair : pairs_) {
+    pair.out.end = t;
+    if (pair.announced < 0) continue;  // never announced: nobody heard of it
+    ended.push_back({RecognizerEvent::Kind::kEnd, pair.out});
+    finished_.push_back(pair.out);
+    while (finished_.size() > options_.keep_finished) finished_.pop_front();
+  }
+  pairs_.clear();
+  tracks_.clear();
   return ended;
 }
 

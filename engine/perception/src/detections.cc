@@ -8,6 +8,7 @@ PerceptSet PerceptsFromDetections(const Frame& frame) {
   PerceptSet set;
   set.frame_sequence = frame.sequence;
   set.stamp = frame.stamp;
+  set.new_scene = frame.new_scene;
   for (const Detection& d : frame.detections) {
     Percept p;
     p.index = PerceptIndex(static_cast<std::uint32_t>(set.percepts.size()));

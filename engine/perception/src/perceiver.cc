@@ -235,6 +235,7 @@ Perceiver::Perceiver(PerceiverOptions options, std::shared_ptr<const Classifier>
 Perceiver::~Perceiver() = default;
 
 Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
+  if (frame.new_scene) ForgetTracks();
   if (!frame.organized()) return PerceptsFromDetections(frame);
   const auto t0 = Clock::now();
   ANCHORING_ASSIGN_OR_RETURN(Segmentation seg, segmenter_.Segment(frame));
@@ -243,6 +244,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   PerceptSet out;
   out.frame_sequence = frame.sequence;
   out.stamp = frame.stamp;
+  out.new_scene = frame.new_scene;
   if (seg.table) out.table_plane = seg.table->coefficients;
   auto emit = [&](Percept p) {
     p.index = PerceptIndex(static_cast<std::uint32_t>(out.percepts.size()));
@@ -576,6 +578,12 @@ void Perceiver::Retire(TrackId id) {
   if (MayBeSeenAgain(top, classifier_ != nullptr, options_.occluder_category))
     dormant_[id.value()] = Dormant{m.last.position, top, sequence_};
   memory_.erase(it);
+}
+
+void Perceiver::ForgetTracks() {
+  for (const TrackState& s : pool_.tracks()) pool_.Drop(s.id);
+  memory_.clear();
+  dormant_.clear();
 }
 
 void Perceiver::ForgetDormant(std::uint64_t sequence) {

@@ -112,6 +112,7 @@ PerceptSet Engine::Perceive(const Frame& frame) {
   PerceptSet none;
   none.frame_sequence = frame.sequence;
   none.stamp = frame.stamp;
+  none.new_scene = frame.new_scene;
   return none;
 }
 
@@ -349,6 +350,12 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
     }
   }
   if (!recognizer_) return {};
+  // A new scene: its live pairs end, and where an anchor is found again is
+  // not a motion (ActionRecognizer::Restart).
+  if (percepts.new_scene) {
+    if (ended.empty()) ended_classes = recognizer_->model().classes;
+    for (learning::RecognizerEvent& e : recognizer_->Restart(ToSeconds(percepts.stamp))) ended.push_back(std::move(e));
+  }
   const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
   const std::vector<learning::ObjectPosition> objects = RecognitionInput(set, percepts.stamp, table);
   for (const learning::ObjectPosition& o : objects) category_of_[o.id] = o.category;

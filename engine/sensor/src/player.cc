@@ -41,7 +41,10 @@ Result<Frame> Player::Next(std::stop_token stop) {
     next = source_->Next();
     // Continue the time line: the first frame after a rewind comes one period
     // after the last one.
-    if (next.ok()) loop_offset_ = (last_recorded_ + last_period_) - next->stamp;
+    if (next.ok()) {
+      loop_offset_ = (last_recorded_ + last_period_) - next->stamp;
+      next->new_scene = true;  // the recording's first scene again, not what its last frame showed
+    }
   }
   if (!next.ok()) return next;
   Frame frame = std::move(next).value();

@@ -22,6 +22,7 @@ Frame RenderScenarioFrame(const Scenario& scenario, int frame_index, double fps,
   frame.truth = std::make_shared<const FrameTruth>(std::move(rendered.truth));
   frame.stamp = TimeFromSeconds(t);
   frame.sequence = static_cast<std::uint64_t>(frame_index);
+  frame.new_scene = frame_index == 0;
   return frame;
 }
 

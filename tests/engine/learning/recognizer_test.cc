@@ -184,6 +184,60 @@ TEST(RecognizerEventsTest, AnAnchorThatDisappearsEndsItsPair) {
   EXPECT_TRUE(ended);
 }
 
+// A new scene (the simulator's next scenario; Frame::new_scene) ends the
+// live pairs, with an end event, as a new model does. Found in the daemon's
+// playlist (2026-12-24): a stir's pair lived on through the next scenario
+// and took its pour's readings.
+TEST(RecognizerEventsTest, ANewSceneEndsTheLivePairs) {
+  ActionRecognizer recognizer(SmallModel(Signals::kPosVel));
+  double t = 0;
+  std::uint64_t live_id = 0;
+  for (int k = 0; k <= static_cast<int>(2.0 * kFps); ++k) {
+    t = k / kFps;
+    for (const RecognizerEvent& e : recognizer.Update(t, Scene(t)))
+      if (e.kind == RecognizerEvent::Kind::kStart) live_id = e.pair.action_id;
+  }
+  ASSERT_NE(live_id, 0u) << "no pair announced within 2 s";
+  const std::vector<RecognizerEvent> ended = recognizer.Restart(t);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].kind, RecognizerEvent::Kind::kEnd);
+  EXPECT_EQ(ended[0].pair.action_id, live_id);
+  EXPECT_EQ(ended[0].pair.end, t);
+  EXPECT_TRUE(recognizer.live().empty());
+  ASSERT_EQ(recognizer.finished().size(), 1u);
+}
+
+// After a new scene, an anchor found elsewhere has not moved there: the
+// spoon and the bowl of the next scenario lie 20 cm from where the last
+// one's were, and stay still. Without the restart, that jump is a motion
+// and starts a pair (in the daemon's playlist such jumps started pairs that
+// the service named as being stirred).
+TEST(RecognizerEventsTest, AfterANewSceneAnAnchorFoundElsewhereHasNotMoved) {
+  const Eigen::Vector3f shift(0.2f, 0.05f, 0.0f);
+  std::vector<ObjectPosition> next_scene = Scene(0);
+  for (ObjectPosition& o : next_scene) o.position += shift;
+  for (const bool restart : {true, false}) {
+    ActionRecognizer recognizer(SmallModel(Signals::kPosVel));
+    const int cut = static_cast<int>(9.0 * kFps);  // the stir's pair ended by 7 s
+    for (int k = 0; k < cut; ++k) recognizer.Update(k / kFps, Scene(k / kFps));
+    ASSERT_TRUE(recognizer.live().empty());
+    ASSERT_EQ(recognizer.finished().size(), 1u);
+    if (restart) {
+      EXPECT_TRUE(recognizer.Restart(cut / kFps).empty()) << "nothing was live";
+    }
+    int started = 0;
+    for (int k = cut; k <= cut + static_cast<int>(4.0 * kFps); ++k)
+      for (const RecognizerEvent& e : recognizer.Update(k / kFps, next_scene))
+        started += e.kind == RecognizerEvent::Kind::kStart;
+    if (restart) {
+      EXPECT_EQ(started, 0) << "the jump into the new scene started a pair";
+      EXPECT_EQ(recognizer.finished().size(), 1u) << "the finished pairs are kept";
+    } else {
+      EXPECT_GT(started, 0) << "without the restart the jump is a motion (the test would show nothing)";
+    }
+  }
+}
+
 TEST(MovingSamplesTest, TheBatchRuleFlagsTheStirAndNotTheStillnessAroundIt) {
   std::vector<double> t;
   std::vector<Eigen::Vector3f> p;

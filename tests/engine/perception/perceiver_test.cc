@@ -66,5 +66,51 @@ TEST(PerceiverTest, KeepsATrackOnAPieceOfItsObjectTooSmallToBeACluster) {
   EXPECT_LT((perceiver.tracks()[0].position - where).norm(), 0.01f) << "the box did not move";
 }
 
+// A new scene (Frame::new_scene: the simulator's next scenario, a recording
+// played again) drops every track. Found in the daemon's playlist
+// (2026-12-24): the last scenario's spoon and bowl tracks held on to the next
+// one's cutting board, of the same wood, and gave spoon and bowl percepts on
+// it for the whole scenario. Here a wooden stick's track is followed, then
+// the scene is a board of the same wood where the stick lay.
+TEST(PerceiverTest, ANewSceneDropsTheTracksOfTheLastOne) {
+  PerceiverOptions options;
+  SyntheticTable stick_scene;
+  SyntheticBox stick;
+  stick.center = Eigen::Vector2f(0.0f, 0.8f);
+  stick.size = Eigen::Vector3f(0.2f, 0.04f, 0.03f);
+  stick.colour = Rgb8{170, 120, 70};
+  stick_scene.boxes = {stick};
+  SyntheticTable board_scene;
+  SyntheticBox board;
+  board.center = Eigen::Vector2f(0.06f, 0.78f);
+  board.size = Eigen::Vector3f(0.36f, 0.24f, 0.02f);
+  board.colour = Rgb8{180, 128, 76};
+  board_scene.boxes = {board};
+  std::vector<int> labels;
+  const Frame sticks = stick_scene.Render();
+  Frame boards = board_scene.Render(&labels);
+  const std::vector<int> board_pixels = testing::PixelsOf(labels, 1);
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (int p : board_pixels) centroid += boards.points[p];
+  centroid /= static_cast<float>(board_pixels.size());
+
+  Perceiver perceiver(options, nullptr);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(perceiver.Perceive(sticks).ok());
+  ASSERT_EQ(perceiver.tracks().size(), 1u);
+  const TrackId stick_track = perceiver.tracks()[0].id;
+  for (int i = 0; i < 10; ++i) {
+    boards.new_scene = i == 0;
+    boards.sequence = 5 + i;
+    Result<PerceptSet> set = perceiver.Perceive(boards);
+    ASSERT_TRUE(set.ok()) << set.status();
+    EXPECT_EQ(set->new_scene, i == 0);
+    ASSERT_EQ(set->percepts.size(), 1u) << "frame " << i << " of the board: the board alone";
+    const Percept& p = set->percepts[0];
+    EXPECT_NE(p.track, std::optional<TrackId>(stick_track)) << "frame " << i;
+    EXPECT_LT((p.position - centroid).norm(), 0.01f) << "frame " << i << ": the board's own centroid";
+    for (const TrackState& s : perceiver.tracks()) EXPECT_NE(s.id, stick_track) << "frame " << i;
+  }
+}
+
 }  // namespace
 }  // namespace anchoring::perception

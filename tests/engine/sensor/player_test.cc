@@ -67,7 +67,7 @@ TEST(PlayerTest, FixedRatePacesByCount) {
 }
 
 // Looping continues the time line one period after the last frame, with
-// increasing sequence numbers.
+// increasing sequence numbers; the first frame after a rewind is a new scene.
 TEST(PlayerTest, LoopContinuesTheTimeLine) {
   FakeClock clock(TimeFromSeconds(5000));
   Player player(std::make_unique<FakeRecording>(2, kPeriod, TimeFromSeconds(10)),
@@ -78,6 +78,7 @@ TEST(PlayerTest, LoopContinuesTheTimeLine) {
     ASSERT_TRUE(f.ok()) << f.status();
     EXPECT_EQ(f->stamp, TimeFromSeconds(5000) + kPeriod * i);
     EXPECT_EQ(f->sequence, static_cast<std::uint64_t>(i));
+    EXPECT_EQ(f->new_scene, i == 2 || i == 4) << i;
   }
 }
 

@@ -60,7 +60,8 @@ TEST(SimSourceTest, RejectsUnknownScenariosAndUseBeforeOpen) {
 }
 
 // A finite list plays every frame of each scenario in order, with stamps at
-// the frame rate that run on across the change of scenario, then ends.
+// the frame rate that run on across the change of scenario, then ends. The
+// first frame of each scenario is a new scene: nothing continues across it.
 TEST(SimSourceTest, PlaysScenariosInOrderOnOneTimeLine) {
   SimSource source(Options({"put", "pour"}, false));
   ASSERT_TRUE(source.Open().ok());
@@ -75,6 +76,7 @@ TEST(SimSourceTest, PlaysScenariosInOrderOnOneTimeLine) {
     EXPECT_EQ(frame->truth->scenario, n < put_frames ? "put" : "pour");
     EXPECT_EQ(frame->truth->seed, 5u);
     EXPECT_EQ(frame->width, 160);
+    EXPECT_EQ(frame->new_scene, n == 0 || n == put_frames) << n;
   }
   EXPECT_EQ(source.Next().status().code(), StatusCode::kOutOfRange);
 }
@@ -91,6 +93,7 @@ TEST(SimSourceTest, EndlessPlayMovesToTheNextSeedAndRewinds) {
   const Frame next_round = source.Next().value();
   EXPECT_EQ(next_round.truth->seed, 6u);
   EXPECT_EQ(next_round.truth->scenario, "put");
+  EXPECT_TRUE(next_round.new_scene);
   EXPECT_NEAR(ToSeconds(next_round.stamp), frames / kFps, kStampTolerance);
   ASSERT_TRUE(source.Rewind().ok());
   const Frame again = source.Next().value();

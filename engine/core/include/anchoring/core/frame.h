@@ -64,6 +64,12 @@ struct Frame {
   std::vector<Rgb8> colors;             // width * height, row-major
   std::vector<Detection> detections;    // from an external detector; empty for RGB-D
   std::shared_ptr<const FrameTruth> truth;  // set by the simulator only (ground_truth.h)
+  /// The first frame of a scene that does not continue the one before: the
+  /// simulator's next scenario, a recording played again from its start.
+  /// Nothing seen before is where it was, so perception drops its tracks and
+  /// action recognition its motion history (an anchor found elsewhere has not
+  /// moved there). False for every frame of a live camera.
+  bool new_scene = false;
 
   bool organized() const { return width > 0 && height > 0; }
   std::size_t pixel_count() const { return static_cast<std::size_t>(width) * height; }

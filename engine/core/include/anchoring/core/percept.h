@@ -62,6 +62,9 @@ struct PerceptSet {
   /// n pointing up (away from the table, towards the camera); empty when
   /// none was found or the source gives no points (external detections).
   std::optional<Eigen::Vector4f> table_plane;
+  /// The frame was a new scene (Frame::new_scene): the trackers started
+  /// again, and no percept continues a track of an earlier frame.
+  bool new_scene = false;
 };
 
 }  // namespace anchoring

@@ -14,7 +14,8 @@
 //   the hand) within `pair_radius_m` of it then, nearest first, while fewer
 //   than `max_pairs` pairs are live.
 // - A pair ends when neither anchor has moved for `end_after_still_s`, or one
-//   of them has been absent from the input that long.
+//   of them has been absent from the input that long, or at a new scene
+//   (Restart).
 // - The pair's action is the arg-max of its per-sample probabilities averaged
 //   over the samples so far (the paper's action averaging, §4.3), leaving out
 //   the samples taken while neither anchor moved: the still tail before a
@@ -99,6 +100,11 @@ class ActionRecognizer {
   /// same classes, and numbers new pairs after its last, so that action ids
   /// stay unique across the swap.
   std::vector<RecognizerEvent> ContinueFrom(ActionRecognizer& previous, double t);
+
+  /// A new scene (Frame::new_scene): ends the live pairs at `t` (their kEnd
+  /// events are returned) and forgets where every anchor was, so that an
+  /// anchor found elsewhere in the new scene has not moved there.
+  std::vector<RecognizerEvent> Restart(double t);
 
   std::vector<PairRecognition> live() const;
   const std::deque<PairRecognition>& finished() const { return finished_; }

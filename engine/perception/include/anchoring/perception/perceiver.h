@@ -99,6 +99,9 @@ class Perceiver {
   ~Perceiver();
 
   /// The frame's percepts. Returns the Segmenter's error for a malformed frame.
+  /// A new scene (Frame::new_scene) first drops every track: they followed
+  /// objects that are not where they were, and would hold on to whatever
+  /// now lies there (the next scenario's board under the last one's spoon).
   Result<PerceptSet> Perceive(const Frame& frame);
 
   const PerceptionTimes& last_times() const { return times_; }
@@ -116,6 +119,7 @@ class Perceiver {
   };
   void Retire(TrackId id);                   // memory -> dormant_
   void ForgetDormant(std::uint64_t sequence);  // drops the dormant tracks older than dormant_frames
+  void ForgetTracks();                         // a new scene: every track, live or dormant, is dropped
 
   PerceiverOptions options_;
   std::shared_ptr<const Classifier> classifier_;

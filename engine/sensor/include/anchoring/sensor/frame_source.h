@@ -66,7 +66,8 @@ struct PlaybackOptions {
 
 /// Plays a FrameSource: paces recorded frames by their timestamps (realtime),
 /// at a fixed rate, or not at all (max); rebases their stamps onto the wall
-/// time of the first frame; loops when asked. Live sources pass through.
+/// time of the first frame; loops when asked (the first frame after a rewind
+/// is a new scene, Frame::new_scene). Live sources pass through.
 /// Not thread-safe; Next() may be interrupted through its stop_token.
 class Player {
  public:

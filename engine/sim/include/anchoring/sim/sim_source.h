@@ -41,7 +41,7 @@ std::uint64_t FrameNoiseSeed(const Scenario& scenario, int frame_index);
 
 /// Frame `frame_index` of `scenario` at `fps`, with its truth attached
 /// (scenario, seed, action, action_active filled), stamp frame_index / fps
-/// seconds and sequence frame_index.
+/// seconds and sequence frame_index; frame 0 is a new scene (Frame::new_scene).
 Frame RenderScenarioFrame(const Scenario& scenario, int frame_index, double fps, Renderer& renderer);
 
 class SimSource final : public sensor::FrameSource {

@@ -99,7 +99,7 @@ step "ask which anchor is being stirred, in a later round's stir"
 # model took over (rounds are seeds 2, 3, ...), so that the model reads the
 # spoon's pair from its start, as it learnt it (under load the job can end in
 # any part of a round; a pair the model took over in the middle of the stir's
-# approach read pour in two of the three runs looked at, 2026-12-24).
+# approach read pour in 5 of the 6 runs looked at, 2026-12-24).
 # The model has two episodes to learn from, so it may misread one round, and
 # perception may misread one too (stir seed 2's white sleeve was anchored as
 # two soup bowls, the pair recognised as stirring, until the classifier knew

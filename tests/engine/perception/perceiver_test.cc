@@ -73,19 +73,16 @@ TEST(PerceiverTest, KeepsATrackOnAPieceOfItsObjectTooSmallToBeACluster) {
 // it for the whole scenario. Here a wooden stick's track is followed, then
 // the scene is a board of the same wood where the stick lay.
 TEST(PerceiverTest, ANewSceneDropsTheTracksOfTheLastOne) {
-  PerceiverOptions options;
-  SyntheticTable stick_scene;
-  SyntheticBox stick;
-  stick.center = Eigen::Vector2f(0.0f, 0.8f);
-  stick.size = Eigen::Vector3f(0.2f, 0.04f, 0.03f);
-  stick.colour = Rgb8{170, 120, 70};
-  stick_scene.boxes = {stick};
-  SyntheticTable board_scene;
-  SyntheticBox board;
-  board.center = Eigen::Vector2f(0.06f, 0.78f);
-  board.size = Eigen::Vector3f(0.36f, 0.24f, 0.02f);
-  board.colour = Rgb8{180, 128, 76};
-  board_scene.boxes = {board};
+  const auto one_box = [](Eigen::Vector2f center, Eigen::Vector3f size, Rgb8 colour) {
+    SyntheticTable scene;
+    scene.boxes.emplace_back();
+    scene.boxes[0].center = center;
+    scene.boxes[0].size = size;
+    scene.boxes[0].colour = colour;
+    return scene;
+  };
+  const SyntheticTable stick_scene = one_box({0.0f, 0.8f}, {0.2f, 0.04f, 0.03f}, Rgb8{170, 120, 70});
+  const SyntheticTable board_scene = one_box({0.06f, 0.78f}, {0.36f, 0.24f, 0.02f}, Rgb8{180, 128, 76});
   std::vector<int> labels;
   const Frame sticks = stick_scene.Render();
   Frame boards = board_scene.Render(&labels);
@@ -94,7 +91,7 @@ TEST(PerceiverTest, ANewSceneDropsTheTracksOfTheLastOne) {
   for (int p : board_pixels) centroid += boards.points[p];
   centroid /= static_cast<float>(board_pixels.size());
 
-  Perceiver perceiver(options, nullptr);
+  Perceiver perceiver(PerceiverOptions{}, nullptr);
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(perceiver.Perceive(sticks).ok());
   ASSERT_EQ(perceiver.tracks().size(), 1u);
   const TrackId stick_track = perceiver.tracks()[0].id;

@@ -3,9 +3,10 @@
 # real anchord on the simulated kitchen (stir, then pour, endless), with a
 # token. It waits for anchors, labels the first stir and the first pour with
 # sentences, trains a model on those two episodes, and asks which anchor is
-# being stirred in a later round, through the example planner too; then
-# checks the error shapes the scripts get back, and that the daemon still
-# serves. The same steps by hand are in README.md, API.
+# being stirred in a later round, through the example planner too; checks
+# that no recognised pair went on across a change of scenario; then checks
+# the error shapes the scripts get back, and that the daemon still serves.
+# The same steps by hand are in README.md, API.
 ANCHORD=$1
 SHARED=${2:-}
 PLANNER=${3:-}
@@ -117,6 +118,7 @@ stirred() {
     >/dev/null || { echo "round $seed: no ConceptNet evidence in the stir answer: $q"; return 1; }
 }
 start=$round_end
+cuts=$(jq -n --argjson a "$stir_end" --argjson b "$round_end" '[$a, $b]')  # where a scenario begins
 asked=0
 answer=""
 good=no
@@ -126,6 +128,7 @@ for seed in 2 3 4 5; do
   round_start=$start
   ask_at=$(jq -n --argjson s "$start" --argjson t "$s_truth" '$s + $t.action_window.start + 1.5')
   start=$(jq -n --argjson s "$start" --argjson a "$s_truth" --argjson b "$p_truth" '$s + $a.duration + $b.duration')
+  cuts=$(jq -n --argjson c "$cuts" --argjson s "$round_start" --argjson a "$s_truth" --argjson e "$start" '$c + [$s + $a.duration, $e]')
   now=$(api health.sh | jq '.last_frame_stamp')
   jq -en --argjson r "$round_start" --argjson n "$now" '$r > $n + 0.5' >/dev/null || continue
   for _ in $(seq 900); do
@@ -140,6 +143,15 @@ for seed in 2 3 4 5; do
   [ "$asked" -lt 2 ] || break
 done
 [ "$good" = yes ] || fail "stirred: $answer ($(api actions.sh | jq -c '.live'))"
+
+# Each scenario is a new scene: a pair of anchors recognised before it began
+# ended there (the last stir's spoon does not go on into the next pour).
+now=$(api health.sh | jq '.last_frame_stamp')
+acts=$(api actions.sh) || fail "actions: $acts"
+across=$(jq -c --argjson cuts "$cuts" --argjson now "$now" '[(.finished + .live)[] as $p | $cuts[] | select(. < $now) as $c |
+  select($p.start < $c - 0.02 and ($p.end == null or $p.end > $c + 0.02)) | {action_id: $p.action_id, anchors: $p.anchors, cut: $c}]' \
+  <<<"$acts")
+[ "$across" = "[]" ] || fail "pairs went on across a change of scenario: $across"
 api ask.sh "what is the person doing?" | jq -e '.kind == "doing"' >/dev/null || fail "doing: $(api ask.sh 'what is the person doing?')"
 out=$(api ask.sh "colourless green ideas?" 2>&1)
 [ $? -eq 22 ] && jq -e '.error.code == 422 and .error.details.field == "question"' <<<"$out" >/dev/null || fail "ask: $out"

@@ -99,8 +99,8 @@ step "ask which anchor is being stirred, in a later round's stir"
 # Ask during the circling of the first stir round that starts after the new
 # model took over (rounds are seeds 2, 3, ...), so that the model reads the
 # spoon's pair from its start, as it learnt it (under load the job can end in
-# any part of a round; a pair the model took over in the middle of the stir's
-# approach read pour in 5 of the 6 runs looked at, 2026-12-24).
+# any part of a round; before jobs trained with late starts, a pair the model
+# took over during the stir's approach read pour in 5 of 6 runs, 2026-12-24).
 # The model has two episodes to learn from, so it may misread one round, and
 # perception may misread one too (stir seed 2's white sleeve was anchored as
 # two soup bowls, the pair recognised as stirring, until the classifier knew

@@ -40,7 +40,11 @@ namespace anchoring::pipeline {
 struct TrainRequest {
   std::string kind = "lstm";                          // lstm, hmm or crbm (learning::MakeModel)
   learning::Signals signals = learning::Signals::kPosVel;
-  std::vector<double> late_starts;  // learning::ProtocolOptions::late_starts
+  // learning::ProtocolOptions::late_starts; the built-in model's
+  // (BuiltinActionModelOptions): online recognition takes pairs over
+  // mid-action, and a job trained without them on one stir and one pour read
+  // a stir taken over during its approach as pour (the API smoke test).
+  std::vector<double> late_starts = {0.25, 0.5};
   bool builtin_data = true;  // add the built-in data set (the simulated kitchen) when it is cached
   bool labelled = true;      // add the user's labelled episodes
   bool activate = true;      // recognise with the new model once it is fitted

@@ -122,7 +122,7 @@ cuts=$(jq -n --argjson a "$stir_end" --argjson b "$round_end" '[$a, $b]')  # whe
 asked=0
 answer=""
 good=no
-for seed in 2 3 4 5; do
+for seed in 2 3 4 5 6 7; do  # more rounds than two asks need: a job may end late under load
   s_truth=$("$ANCHORD" simulate --scenario stir --seed $seed --truth-only)
   p_truth=$("$ANCHORD" simulate --scenario pour --seed $seed --truth-only)
   round_start=$start

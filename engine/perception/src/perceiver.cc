@@ -444,6 +444,15 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     for (std::size_t t = 0; t < tracks.size() && known; ++t) {
       const TrackMemory& m = memory_[tracks[t].id.value()];
       if (own[t] >= 0 || redetected[t] || absorbed[t] || TopCategory(m.categories) != top) continue;
+      // Not from a part of the hand's cluster while the track is on its
+      // object in contact: it shares a cluster, shows contact_visible of its
+      // model and matches contact_support of that. Such a part is as likely
+      // more of the arm, which the classifier can read as the spoon (issue 4,
+      // 2026-12-24: stir seed 3's spoon track re-learnt from arm parts and
+      // left the spoon for 193 frames).
+      if (off_hand[i] && !claimed[t].empty() && tracks[t].visible >= options_.contact_visible &&
+          tracks[t].support >= options_.contact_support)
+        continue;
       const float d = (tracks[t].position - described[i].position).norm();
       if (d < nearest) {
         nearest = d;

@@ -253,16 +253,23 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
   EXPECT_EQ(crossed, 0) << "percepts of a track named across the hand and an object";
 }
 
-// KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
-// classifier and filter: the tool the hand carries, 13 of 20 spoons and 12
-// of 20 knives kept over seeds 1-20 (2026-12-24; of seeds 1-3, stir seed 3
-// and slice seeds 1 and 2 are not kept). Mostly covered by the fist while
-// it is lifted, the tool's track is left behind or slides onto the arm, and
-// the tool that shows again in the hand is seldom split off the hand's
-// cluster: the footprints about it count its pixels as explained.
-TEST(PerceptionSimTest, DISABLED_KeepsTheSpoonInTheHand) {
+// The spoon the hand carries and stirs with keeps its track (issue 4,
+// 2026-12-24, `anchord evaluate tracking --scenarios 20`: 14 of 20 spoons
+// kept over seeds 1-20). Stir seed 3 failed until a part split off the hand's
+// cluster could no longer take the spoon's track while that track was on the
+// spoon in contact (PerceiverOptions::contact_visible): the classifier read
+// parts of the arm as the spoon, and the track left it for 193 frames.
+TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
+
+// KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
+// classifier and filter: the knife the hand carries, 12 of 20 kept over
+// seeds 1-20 (2026-12-24; of seeds 1-3, slice seeds 1 and 2 are not kept).
+// Mostly covered by the fist while it is lifted, the knife's track is left
+// behind and dropped; once the knife stands upright in the lemon, it is not
+// split off the hand's cluster (the cutting board's footprint covers it) and,
+// split off, is read as a grater or the hand.
 TEST(PerceptionSimTest, DISABLED_KeepsTheKnifeInTheHand) {
   TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

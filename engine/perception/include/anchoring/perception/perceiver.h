@@ -76,7 +76,9 @@ struct PerceiverOptions {
                                            // claims, it is classified as this category too (more of the arm)
   bool hand_parts_seed = false;         // true: a part split off the hand's cluster may seed a new track
   int reclassify_every_frames = 5;
-  float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near
+  float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near,
+  float contact_visible = 0.5f;         // but not from a part of the hand's cluster while it shares a cluster and shows
+  float contact_support = 0.8f;         // this much of its model, this much of that matching (on its object, in contact)
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
   int max_unclaimed_frames = 10;        // a visible track in no cluster, its footprint not above the table, for
                                         // longer is dropped (it left its object for the table or background)

@@ -264,7 +264,7 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
 }
 
 // KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
-// classifier and filter: the knife the hand carries, 12 of 20 kept over
+// classifier and filter: the knife the hand carries, 11 of 20 kept over
 // seeds 1-20 (2026-12-24; of seeds 1-3, slice seeds 1 and 2 are not kept).
 // Mostly covered by the fist while it is lifted, the knife's track is left
 // behind and dropped; once the knife stands upright in the lemon, it is not

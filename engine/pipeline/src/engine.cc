@@ -352,14 +352,12 @@ std::vector<anchors::AnchorEvent> Engine::RecognizeActions(const PerceptSet& per
   if (!recognizer_) return {};
   // A new scene: its live pairs end, and where an anchor is found again is
   // not a motion (ActionRecognizer::Restart).
-  if (percepts.new_scene) {
-    if (ended.empty()) ended_classes = recognizer_->model().classes;
-    for (learning::RecognizerEvent& e : recognizer_->Restart(ToSeconds(percepts.stamp))) ended.push_back(std::move(e));
-  }
+  std::vector<learning::RecognizerEvent> events;
+  if (percepts.new_scene) events = recognizer_->Restart(ToSeconds(percepts.stamp));
   const perception::TableFrame table = table_ ? *table_ : perception::TableFrame::FromPlane(options_.fallback_table_plane);
   const std::vector<learning::ObjectPosition> objects = RecognitionInput(set, percepts.stamp, table);
   for (const learning::ObjectPosition& o : objects) category_of_[o.id] = o.category;
-  const std::vector<learning::RecognizerEvent> events = recognizer_->Update(ToSeconds(percepts.stamp), objects);
+  for (learning::RecognizerEvent& e : recognizer_->Update(ToSeconds(percepts.stamp), objects)) events.push_back(std::move(e));
   const std::vector<std::string>& classes = recognizer_->model().classes;
   const auto affords = [this](const std::string& id, const std::string& action) { return CategoryAffords(id, action); };
   std::vector<anchors::AnchorEvent> out;

@@ -23,6 +23,7 @@ expect_usage "'--port'" serve --source pcd:x --port eighty
 expect_usage "--tracker 'kalman'; use annealed or single" serve --source pcd:x --tracker kalman
 expect_usage "--tracker 'kalman'; use annealed or single" bench perception --tracker kalman
 expect_usage "--tracker 'kalman'; use annealed or single" models --data-dir /nonexistent --tracker kalman
+expect_usage "--occluded-cost must be in [0, 18]" evaluate tracking --occluded-cost 20
 
 cfg=$(mktemp); trap 'rm -f "$cfg"' EXIT
 echo '{"source": "pcd:x", "colour": "red"}' >"$cfg"

@@ -113,7 +113,7 @@ struct Score {
 };
 
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
-constexpr float kNeutralCost = 2.0f;    // an occluded or unknown point: no evidence either way
+constexpr float kNeutralCost = 2.0f;    // an unknown point (out of view, no depth): no evidence either way
 
 // The table, when Update was given one. No model point goes into it: each
 // was learnt above the segmenter's height cut, so a pose that puts one
@@ -193,7 +193,7 @@ Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& se
       continue;
     }
     if (obs.z() < p.z() - o.occlusion_margin_m) {  // something in front of the object
-      s.cost += kNeutralCost;
+      s.cost += o.occluded_cost;
       ++s.occluded;
       continue;
     }

@@ -49,6 +49,13 @@ Status TrackerNamed(const std::string& name, perception::TrackerOptions* out) {
 std::optional<int> TrackerFromFlag(const char* command, const po::variables_map& vm, perception::TrackerOptions* out) {
   if (const Status named = TrackerNamed(vm["tracker"].as<std::string>(), out); !named.ok())
     return UsageError(command, named.message());
+  if (vm.count("occluded-cost")) {  // evaluate's study flag
+    const double cost = vm["occluded-cost"].as<double>();
+    if (!(cost >= 0 && cost <= 18))
+      return UsageError(command, "--occluded-cost must be in [0, 18] (a model point's largest cost), not " +
+                                     std::to_string(cost));
+    out->occluded_cost = static_cast<float>(cost);
+  }
   return std::nullopt;
 }
 

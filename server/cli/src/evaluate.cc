@@ -294,6 +294,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
   if (vm.count("json")) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
                       {"classifier", classifier}, {"tracker", vm["tracker"].as<std::string>()},
+                      {"occluded_cost", options.perceiver.tracker.occluded_cost},
                       {"objects", objects}, {"kept", kept},
                       {"drifted_frames", DriftJson(drifted)},
                       {"runs", runs}}
@@ -421,6 +422,9 @@ po::options_description EvaluateFlags() {
       ("tracker", po::value<std::string>()->default_value("annealed"),
        "tracking, anchoring, online-actions: the particle filters, annealed (the daemon's: "
        "perception::TrackerOptions::Annealed) or single (weighed once a frame)")
+      ("occluded-cost", po::value<double>(),
+       "tracking, anchoring, online-actions: the cost of an occluded model point in the filters' likelihood "
+       "(perception::TrackerOptions::occluded_cost; default the filter's, 2)")
       ("classifier", po::value<std::string>()->default_value("builtin"),
        "category classifier: builtin (cached in DATA_DIR/models, trained at first use) or none")
       ("max-frames", po::value<int>()->default_value(0), "frames per scenario from its start; 0: whole scenarios")
@@ -531,6 +535,7 @@ int RunEvaluate(const po::variables_map& vm) {
              {"first_seed", options.first_seed},
              {"classifier", classifier},
              {"tracker", vm["tracker"].as<std::string>()},
+             {"occluded_cost", options.perceiver.tracker.occluded_cost},
              {"match_distance_m", options.match_distance_m},
              {"min_visible_pixels", options.min_visible_pixels},
              {"include_hand", options.include_hand},

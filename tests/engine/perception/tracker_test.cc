@@ -259,6 +259,40 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
   EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
 }
 
+// Issue 4, 2026-12-24: a hand covers three quarters of an object or more,
+// and the strip that shows is in its shadow (another shade of its colour, a
+// match about 1.5 sigma off). Priced at the default occluded_cost, 2 (as
+// much as a match one sigma off in depth and colour), an occluded model
+// point is cheaper than that strip: the daemon's filter slides its model
+// under the hand, where every point hides, and only coasts. Priced at 4, it
+// stays on the object. (So, in the simulated kitchen, with what shows of a
+// knife the fist lifts and a lagging estimate: README, Known gaps.)
+TEST(TrackerPoolTest, AnOccludedPointPricedAboveAFairMatchDoesNotHideTheModel) {
+  auto run = [&](float occluded_cost, float cover) {
+    TrackerOptions options = TrackerOptions::Annealed();
+    options.occluded_cost = occluded_cost;
+    TrackerPool pool(options);
+    Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+    const Patch hand{{-cover, 0.0f}, 0.04f, 0.95f, Rgb8{220, 170, 140}};
+    const Frame first = Render({box});
+    pool.Seed(first, PixelsAt(first, 1.0f));
+    box.color = Rgb8{200, 70, 50};
+    for (int i = 0; i < 30; ++i) pool.Update(Render({box, hand}));
+    EXPECT_TRUE(pool.DropLost().empty());
+    const TrackState s = pool.tracks()[0];
+    return std::pair<float, float>((s.position - Eigen::Vector3f(0.0f, 0.0f, 1.0f)).norm(), s.visible);
+  };
+  ASSERT_EQ(TrackerOptions::Annealed().occluded_cost, 2.0f);
+  for (float cover : {0.02f, 0.015f}) {  // three quarters and four fifths of it covered
+    const auto [error, visible] = run(4.0f, cover);
+    EXPECT_LT(error, kFollowTolerance) << cover;
+    EXPECT_GT(visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
+    const auto [hidden_error, hidden_visible] = run(2.0f, cover);
+    EXPECT_GT(hidden_error, 2 * kFollowTolerance) << cover << ": priced at 2, it hides under the hand";
+    EXPECT_LT(hidden_visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
+  }
+}
+
 // A black knife handle has the chromaticity of the skin. The daemon's
 // filter (TrackerOptions::Annealed) tells a dark colour from one over 3
 // times brighter, so the handle does not match the hand that covers it,

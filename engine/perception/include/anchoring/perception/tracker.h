@@ -80,6 +80,16 @@ struct TrackerOptions {
   float max_brightness_ratio = 0.0f;
   float dark_brightness = 50.0f;
   float occlusion_margin_m = 0.02f;    // observed this much in front of the model point = occluded
+  // The cost of an occluded model point, in the likelihood's units (a point
+  // costs its squared depth and colour distances in sigmas, at most 9 each):
+  // no evidence either way. At 2 it costs as much as a match one sigma off
+  // in both, so a filter whose fit to what shows is worse than that slides
+  // its model under the hand that covers the object (tracker_test). At 4
+  // the daemon's filter keeps more of the tools the hand carries, but loses
+  // the spoon for a few frames on two of the perception test's seeds
+  // (issue 4, 2026-12-24: README, Known gaps; `anchord evaluate tracking
+  // --occluded-cost C` measures it).
+  float occluded_cost = 2.0f;
   float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track
   float footprint_distance_m = 0.025f; // a model point this close to its observation is in the footprint

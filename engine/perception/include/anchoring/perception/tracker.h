@@ -86,9 +86,10 @@ struct TrackerOptions {
   // in both, so a filter whose fit to what shows is worse than that slides
   // its model under the hand that covers the object (tracker_test). At 4
   // the daemon's filter keeps more of the tools the hand carries, but loses
-  // the spoon for a few frames on two of the perception test's seeds
-  // (issue 4, 2026-12-24: README, Known gaps; `anchord evaluate tracking
-  // --occluded-cost C` measures it).
+  // the spoon for a few frames on two of the perception test's seeds, and
+  // anchoring is worse: a track that lags behind a tool, not lost, makes
+  // its anchor a false positive (issue 4, 2026-12-24: README, Known gaps;
+  // `anchord evaluate tracking|anchoring --occluded-cost C` measures it).
   float occluded_cost = 2.0f;
   float min_visible_fraction = 0.25f;  // below this, the filter only predicts (the object is occluded)
   float min_support = 0.3f;            // inlier fraction below which a frame does not support the track

@@ -279,6 +279,7 @@ TEST(TrackerPoolTest, AnOccludedPointPricedAboveAFairMatchDoesNotHideTheModel) {
     box.color = Rgb8{200, 70, 50};
     for (int i = 0; i < 30; ++i) pool.Update(Render({box, hand}));
     EXPECT_TRUE(pool.DropLost().empty());
+    if (pool.size() != 1) return std::pair<float, float>(std::numeric_limits<float>::infinity(), 0.0f);
     const TrackState s = pool.tracks()[0];
     return std::pair<float, float>((s.position - Eigen::Vector3f(0.0f, 0.0f, 1.0f)).norm(), s.visible);
   };

@@ -93,7 +93,6 @@ Eigen::Vector3f LogRotation(Eigen::Quaternionf q) {
 
 struct TrackerPool::Filter {
   TrackState state;
-  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();  // estimate, relative to the model
   Eigen::Vector3f angular_velocity = Eigen::Vector3f::Zero();      // rotation vector per frame
   std::vector<Eigen::Vector3f> model;   // offsets from the centroid
   std::vector<Eigen::Vector2f> chroma;  // model point colours: chromaticity
@@ -331,12 +330,12 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
     // The new model is learnt as the object stands now: the particles keep
     // their spread about the estimate, re-expressed against it.
     const Eigen::Vector3f shift = centroid - f.state.position;
-    const Eigen::Quaternionf unturn = f.orientation.conjugate();
+    const Eigen::Quaternionf unturn = f.state.orientation.conjugate();
     for (Pose& p : f.particles) {
       p.t += shift;
       p.q = (p.q * unturn).normalized();
     }
-    f.orientation = Eigen::Quaternionf::Identity();
+    f.state.orientation = Eigen::Quaternionf::Identity();
     f.still_sum += f.state.still_frames * shift.cast<double>();
     f.state.position = centroid;
     f.state.rotation_rad = 0.0f;
@@ -350,7 +349,8 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   if (!frame.organized()) return;
   table_plane_ = table_plane;
   const Table table(table_plane_, options_);
-  if (!filters_.empty() && options_.search_radius_px > 0) {
+  updated_sequence_ = frame.sequence;
+  if (options_.search_radius_px > 0) {  // (with no track too: one seeded after this Update may be asked CostAt)
     chroma_.resize(frame.colors.size());
     brightness_.resize(frame.colors.size());
     objects_.resize(frame.points.size());
@@ -367,7 +367,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   const float rotation_sigma = options_.track_rotation ? options_.rotation_sigma_rad : 0.0f;
   auto update = [&](Filter& f) {
     ++f.state.age_frames;
-    const Pose previous{f.state.position, f.orientation};
+    const Pose previous{f.state.position, f.state.orientation};
     const Eigen::Quaternionf turn = ExpRotation(f.angular_velocity);
     const Pose predicted{previous.t + f.state.velocity, (turn * previous.q).normalized()};
     const int model_size = static_cast<int>(f.model.size());
@@ -400,7 +400,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     if (visible_fraction < options_.min_visible_fraction) {
       // Occluded: coast on the damped velocity, keep the particle cloud with it.
       f.state.position = predicted.t;
-      f.orientation = predicted.q;
+      f.state.orientation = predicted.q;
       for (Pose& p : f.particles) {
         p.t += f.state.velocity;
         p.q = (turn * p.q).normalized();
@@ -463,7 +463,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
           mean_q += wi * (sign * f.particles[i].q.coeffs()).cast<double>();
         }
         f.state.position = mean.cast<float>();
-        f.orientation = Eigen::Quaternionf(mean_q.cast<float>().normalized());
+        f.state.orientation = Eigen::Quaternionf(mean_q.cast<float>().normalized());
       }
       // Systematic resampling.
       std::vector<Pose> resampled(n);
@@ -476,7 +476,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       }
       f.particles.swap(resampled);
     }
-    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.orientation}, seen, options_, table);
+    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.state.orientation}, seen, options_, table);
     RecordEvidence(f.state, at_estimate, model_size, options_);
     // Still: the estimate stays within still_radius_m of its mean since it
     // has been still (the filter's own jitter is a few millimetres a frame).
@@ -489,8 +489,8 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     ++f.state.still_frames;
     f.still_sum += f.state.position.cast<double>();
     f.state.velocity = options_.velocity_damping * (f.state.position - previous.t);
-    f.angular_velocity = options_.velocity_damping * LogRotation(f.orientation * previous.q.conjugate());
-    f.state.rotation_rad = LogRotation(f.orientation).norm();
+    f.angular_velocity = options_.velocity_damping * LogRotation(f.state.orientation * previous.q.conjugate());
+    f.state.rotation_rad = LogRotation(f.state.orientation).norm();
   };
   // The filters are independent (each draws from its own random stream and
   // reads the frame alone), so `threads` of them run at once, with the same
@@ -542,7 +542,7 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const Table table(table_plane_, options_);
   const ColourRule colours = ColourRuleOf(options_);
   pixels.reserve(it->model.size());
-  const Eigen::Matrix3f rotation = it->orientation.toRotationMatrix();
+  const Eigen::Matrix3f rotation = it->state.orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
     const Eigen::Vector3f p = it->state.position + rotation * offset;
     if (!(p.z() > 0.05f)) continue;
@@ -559,6 +559,17 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
       pixels.push_back(pixel);
   }
   return pixels;
+}
+
+std::optional<float> TrackerPool::CostAt(TrackId id, const Frame& frame, const Eigen::Vector3f& position,
+                                         const Eigen::Quaternionf& orientation) const {
+  const auto it = std::find_if(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; });
+  if (it == filters_.end()) return std::nullopt;
+  ANCHORING_THROW_UNLESS(updated_sequence_ == frame.sequence && frame.organized() &&
+                             (options_.search_radius_px == 0 || chroma_.size() == frame.points.size()),
+                         "not the frame last given to Update", frame.sequence, updated_sequence_.value_or(0));
+  const Observed seen{frame, chroma_, brightness_, objects_};
+  return ScoreAt(*it, Pose{position, orientation.normalized()}, seen, options_, Table(table_plane_, options_)).cost;
 }
 
 std::vector<TrackState> TrackerPool::tracks() const {

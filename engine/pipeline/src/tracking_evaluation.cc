@@ -27,6 +27,7 @@ struct Followed {
   std::optional<TrackId> track;
   Eigen::Vector3f offset = Eigen::Vector3f::Zero();  // tracked point minus the true centroid, table frame, when taken
   Eigen::Quaternionf turned_from = Eigen::Quaternionf::Identity();  // the object's true orientation then
+  Eigen::Quaternionf track_orientation = Eigen::Quaternionf::Identity();  // the track's orientation then
   std::uint64_t generation = 0;                      // the track's model generation then
   std::vector<double> errors;
   DriftedFrames drifted;
@@ -93,6 +94,7 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
       auto take_reference = [&](const perception::TrackState& s) {
         o.offset = table_from_camera.linear() * (s.position - truth[id]->position_camera);
         o.turned_from = truth[id]->orientation_table;
+        o.track_orientation = s.orientation;
         o.generation = s.model_generation;
       };
       if (!o.track) {
@@ -119,11 +121,19 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
         }
         take_reference(*it);
       }
-      const Eigen::Vector3f turned_offset =
-          table_from_camera.linear().transpose() *
-          ((truth[id]->orientation_table * o.turned_from.conjugate()) * o.offset);
-      o.errors.push_back((it->position - (truth[id]->position_camera + turned_offset)).norm());
-      if (o.errors.back() > kKeptMedianDriftM) CountDrift(perceiver.Footprint(it->id, f), f, id, o.drifted);
+      const Eigen::Quaternionf turned = truth[id]->orientation_table * o.turned_from.conjugate();  // table frame
+      const Eigen::Vector3f true_position =
+          truth[id]->position_camera + table_from_camera.linear().transpose() * (turned * o.offset);
+      o.errors.push_back((it->position - true_position).norm());
+      if (o.errors.back() > kKeptMedianDriftM) {
+        CountDrift(perceiver.Footprint(it->id, f), f, id, o.drifted);
+        const Eigen::Quaternionf camera_from_table(table_from_camera.linear().transpose());
+        const Eigen::Quaternionf true_orientation = camera_from_table * turned * camera_from_table.conjugate() *
+                                                    o.track_orientation;
+        const std::optional<float> at_estimate = perceiver.CostAt(it->id, f, it->position, it->orientation);
+        const std::optional<float> at_truth = perceiver.CostAt(it->id, f, true_position, true_orientation);
+        if (at_estimate && at_truth && *at_estimate < *at_truth) ++o.drifted.estimate_fits_better;
+      }
     }
   }
   TrackingEvaluation out;

@@ -16,8 +16,10 @@
 //              slice by default) for N seeds each, from --seed on, through the
 //              Perceiver and scores how the track that first lies on each
 //              object of interest keeps it (pipeline::EvaluateTracking: median
-//              and max drift, frames lost, and where a drifted track lay: on
-//              its object, the hand, something else, or unseen). Prints a
+//              and max drift, frames lost, where a drifted track lay: on
+//              its object, the hand, something else, or unseen; and in how
+//              many of those frames its likelihood fit its estimate better
+//              than the object's true pose). Prints a
 //              Markdown table, or with --json one object with a "runs" array.
 //   classifier (issue 4) the built-in classifier on clusters the segmenter
 //              cuts from N scenarios it was not trained on (10 frames each,
@@ -200,7 +202,11 @@ std::optional<int> ClassifierFromFlag(const std::string& flag, const perception:
 }
 
 Json DriftJson(const pipeline::DriftedFrames& d) {
-  return {{"on_object", d.on_object}, {"on_hand", d.on_hand}, {"on_other", d.on_other}, {"unseen", d.unseen}};
+  return {{"on_object", d.on_object},
+          {"on_hand", d.on_hand},
+          {"on_other", d.on_other},
+          {"unseen", d.unseen},
+          {"estimate_fits_better", d.estimate_fits_better}};
 }
 
 int RunTrackingEvaluation(const po::variables_map& vm) {
@@ -305,7 +311,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
               << " mm): " << kept << " of " << objects << " objects.\n"
               << "Frames drifted over " << pipeline::kKeptMedianDriftM * 1000 << " mm, by where the track lay: "
               << "on its object " << drifted.on_object << ", on the hand " << drifted.on_hand << ", on something else "
-              << drifted.on_other << ", unseen " << drifted.unseen << ".\n";
+              << drifted.on_other << ", unseen " << drifted.unseen << "; in " << drifted.estimate_fits_better
+              << " of them the likelihood fits the track's estimate better than the true pose.\n";
   }
   return kExitOk;
 }

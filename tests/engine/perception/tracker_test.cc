@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 
 namespace anchoring::perception {
@@ -277,21 +278,64 @@ TEST(TrackerPoolTest, AnOccludedPointPricedAboveAFairMatchDoesNotHideTheModel) {
     const Frame first = Render({box});
     pool.Seed(first, PixelsAt(first, 1.0f));
     box.color = Rgb8{200, 70, 50};
-    for (int i = 0; i < 30; ++i) pool.Update(Render({box, hand}));
+    Frame frame = Render({box, hand});
+    for (int i = 0; i < 30; ++i) {
+      frame.sequence = static_cast<std::uint64_t>(i + 1);
+      pool.Update(frame);
+    }
     EXPECT_TRUE(pool.DropLost().empty());
-    if (pool.size() != 1) return std::pair<float, float>(std::numeric_limits<float>::infinity(), 0.0f);
+    struct Outcome {
+      float error = std::numeric_limits<float>::infinity(), visible = 0;
+      float cost_at_estimate = 0, cost_at_truth = 0;  // the likelihood's (CostAt), on the last frame
+    } out;
+    if (pool.size() != 1) return out;
     const TrackState s = pool.tracks()[0];
-    return std::pair<float, float>((s.position - Eigen::Vector3f(0.0f, 0.0f, 1.0f)).norm(), s.visible);
+    const Eigen::Vector3f truth(0.0f, 0.0f, 1.0f);  // where it was seeded, unturned
+    out.error = (s.position - truth).norm();
+    out.visible = s.visible;
+    out.cost_at_estimate = pool.CostAt(s.id, frame, s.position, s.orientation).value_or(0);
+    out.cost_at_truth = pool.CostAt(s.id, frame, truth, Eigen::Quaternionf::Identity()).value_or(0);
+    return out;
   };
   ASSERT_EQ(TrackerOptions::Annealed().occluded_cost, 2.0f);
   for (float cover : {0.02f, 0.015f}) {  // three quarters and four fifths of it covered
-    const auto [error, visible] = run(4.0f, cover);
-    EXPECT_LT(error, kFollowTolerance) << cover;
-    EXPECT_GT(visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
-    const auto [hidden_error, hidden_visible] = run(2.0f, cover);
-    EXPECT_GT(hidden_error, 2 * kFollowTolerance) << cover << ": priced at 2, it hides under the hand";
-    EXPECT_LT(hidden_visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
+    const auto kept = run(4.0f, cover);
+    EXPECT_LT(kept.error, kFollowTolerance) << cover;
+    EXPECT_GT(kept.visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
+    const auto hidden = run(2.0f, cover);
+    EXPECT_GT(hidden.error, 2 * kFollowTolerance) << cover << ": priced at 2, it hides under the hand";
+    EXPECT_LT(hidden.visible, TrackerOptions::Annealed().min_visible_fraction) << cover;
+    // Not a likelihood that prefers the hidden pose: priced at 2 it still
+    // fits the true pose better (measured: 305 against 316 and 460), but
+    // by too little to hold the particles there, and once the prediction
+    // hides the model the filter only coasts (so `anchord evaluate
+    // tracking` does not count such a frame as estimate_fits_better).
+    EXPECT_LT(hidden.cost_at_truth, hidden.cost_at_estimate) << cover;
   }
+}
+
+// CostAt is the filter's likelihood of a pose on the frame it last saw: the
+// seeded pose fits better than one 3 cm off or turned half a radian; it has
+// nothing to say of a track it does not have, and refuses a frame that is
+// not the one last given to Update (a programmer error).
+TEST(TrackerPoolTest, CostAtScoresAPoseOnTheLastFrame) {
+  TrackerPool pool(TrackerOptions::Annealed());
+  const Patch box{{0.0f, 0.0f}, 0.04f, 1.0f, kRed};
+  Frame frame = Render({box});
+  frame.sequence = 7;
+  const TrackId id = pool.Seed(frame, PixelsAt(frame, 1.0f));
+  pool.Update(frame);
+  const TrackState s = pool.tracks()[0];
+  const std::optional<float> here = pool.CostAt(id, frame, s.position, s.orientation);
+  const std::optional<float> off = pool.CostAt(id, frame, s.position + Eigen::Vector3f(0.03f, 0.0f, 0.0f), s.orientation);
+  ASSERT_TRUE(here.has_value() && off.has_value());
+  EXPECT_LT(*here, 0.25f * *off);
+  const Eigen::Quaternionf turned(Eigen::AngleAxisf(0.5f, Eigen::Vector3f::UnitX()));
+  EXPECT_LT(*here, *pool.CostAt(id, frame, s.position, turned));
+  EXPECT_FALSE(pool.CostAt(TrackId(id.value() + 1), frame, s.position, s.orientation).has_value());
+  Frame next = frame;
+  next.sequence = 8;
+  EXPECT_THROW(pool.CostAt(id, next, s.position, s.orientation), ProgrammerError);
 }
 
 // A black knife handle has the chromaticity of the skin. The daemon's

@@ -110,6 +110,11 @@ class Perceiver {
   std::vector<TrackState> tracks() const { return pool_.tracks(); }
   /// What the track's model explains of `frame` (TrackerPool::Footprint).
   std::vector<int> Footprint(TrackId id, const Frame& frame) const { return pool_.Footprint(id, frame); }
+  /// The track's likelihood cost at a pose, against the frame last perceived (TrackerPool::CostAt).
+  std::optional<float> CostAt(TrackId id, const Frame& frame, const Eigen::Vector3f& position,
+                              const Eigen::Quaternionf& orientation) const {
+    return pool_.CostAt(id, frame, position, orientation);
+  }
 
  private:
   struct TrackMemory;

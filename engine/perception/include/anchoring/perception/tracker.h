@@ -42,7 +42,9 @@
 #define ANCHORING_PERCEPTION_TRACKER_H_
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "anchoring/core/frame.h"
@@ -84,7 +86,8 @@ struct TrackerOptions {
   // costs its squared depth and colour distances in sigmas, at most 9 each):
   // no evidence either way. At 2 it costs as much as a match one sigma off
   // in both, so a filter whose fit to what shows is worse than that slides
-  // its model under the hand that covers the object (tracker_test). At 4
+  // its model under the hand that covers the object, and from there only
+  // coasts: the true pose still costs a little less (tracker_test). At 4
   // the daemon's filter keeps more of the tools the hand carries, but loses
   // the spoon for a few frames on two of the perception test's seeds, and
   // anchoring is worse: a track that lags behind a tool, not lost, makes
@@ -142,7 +145,11 @@ struct TrackState {
   TrackId id;
   Eigen::Vector3f position = Eigen::Vector3f::Zero();  // camera frame, metres: the tracked centroid
   Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame
-  float rotation_rad = 0.0f;  // how far the object has turned since its model was learnt
+  // How the object has turned about `position` since its model was learnt
+  // (camera frame; the model's points are at position + orientation * offset),
+  // and that rotation's angle.
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  float rotation_rad = 0.0f;
   std::uint64_t model_generation = 0;  // changes whenever the model is (re-)learnt (seed, revive,
                                        // refresh): the position is the centroid of the surface
                                        // seen then, carried along since
@@ -199,6 +206,17 @@ class TrackerPool {
   /// the track explains of a segmented frame (the Perceiver's association).
   std::vector<int> Footprint(TrackId id, const Frame& frame) const;
 
+  /// The likelihood's cost of the track's model placed at `position` (its
+  /// centroid) turned by `orientation` (as TrackState's), against the frame
+  /// last given to Update, which `frame` must be: the sum over the model's
+  /// points of what each costs (see TrackerOptions::occluded_cost); the
+  /// lower, the better the pose fits. None when no track has that id. For
+  /// evaluation: a track that drifted while its cost at the object's true
+  /// pose is higher than at its estimate was not failed by its search but by
+  /// its likelihood, which prefers the wrong pose.
+  std::optional<float> CostAt(TrackId id, const Frame& frame, const Eigen::Vector3f& position,
+                              const Eigen::Quaternionf& orientation) const;
+
   /// The live tracks, in seeding order.
   std::vector<TrackState> tracks() const;
   std::size_t size() const;
@@ -210,6 +228,7 @@ class TrackerPool {
   std::uint32_t next_id_ = 1;
   std::uint64_t models_learnt_ = 0;
   Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
+  std::optional<std::uint64_t> updated_sequence_;  // of the frame last given to Update (CostAt's)
   std::vector<Filter> filters_;
   // For search_radius_px > 0, prepared by Update: the frame's chromaticity
   // and brightness per pixel, and its points with NaN on the bare table.

@@ -22,6 +22,12 @@
 // (TrackerPool::Footprint) truly is then: the object (it follows it, off the
 // point it should), the hand and arm, something else (another object, the
 // table), or nothing (fewer than kSeenFootprintPixels: it only predicts).
+// And whether its likelihood (TrackerPool::CostAt) fits its estimate better
+// than the object's true pose: the model's centroid at the followed point
+// above, turned as the object turned since the reference, from the track's
+// orientation then (taken as true, as its position is). Counted in such a
+// frame, the drift is the likelihood's fault, which a wider search would
+// not mend; otherwise its search missed a pose that fits better.
 //
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes
@@ -58,12 +64,16 @@ constexpr double kKeptMedianDriftM = 0.015;
 /// A drifted track with a smaller footprint than this is "unseen".
 constexpr int kSeenFootprintPixels = 10;
 
-/// Scored frames whose error exceeds kKeptMedianDriftM, by where the track lies.
+/// Scored frames whose error exceeds kKeptMedianDriftM, by where the track
+/// lies; and, of them, those in which the track's likelihood costs less at
+/// its estimate than at the object's true pose (`estimate_fits_better`).
 struct DriftedFrames {
   int on_object = 0, on_hand = 0, on_other = 0, unseen = 0;
+  int estimate_fits_better = 0;  // not a bin of total(): the likelihood, not the search, is at fault
   int total() const { return on_object + on_hand + on_other + unseen; }
   DriftedFrames& operator+=(const DriftedFrames& o) {
     on_object += o.on_object, on_hand += o.on_hand, on_other += o.on_other, unseen += o.unseen;
+    estimate_fits_better += o.estimate_fits_better;
     return *this;
   }
 };

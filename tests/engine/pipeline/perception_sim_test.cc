@@ -168,7 +168,8 @@ void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>&
                 << " mm, max " << o.max_error_m * 1000 << " mm, frames lost " << o.lost_frames
                 << " (re-learnt off the object " << o.relearnt_off_frames << "); drifted on the object "
                 << o.drifted.on_object << ", on the hand " << o.drifted.on_hand << ", elsewhere " << o.drifted.on_other
-                << ", unseen " << o.drifted.unseen << "\n";
+                << ", unseen " << o.drifted.unseen << "; of those, the estimate fits better than the truth "
+                << o.drifted.estimate_fits_better << "\n";
       // Every drifted frame is counted once: with the median over the
       // threshold, at least the upper half of the scored frames drifted.
       EXPECT_EQ(o.median_error_m > pipeline::kKeptMedianDriftM,
@@ -266,8 +267,10 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
 // KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
 // classifier and filter: the knife the hand carries, 11 of 20 kept over
 // seeds 1-20 (2026-12-24; of seeds 1-3, slice seeds 1 and 2 are not kept).
-// Mostly covered by the fist while it is lifted, the knife's track is left
-// behind and dropped; once the knife stands upright in the lemon, it is not
+// Mostly covered by the fist while it is lifted, the knife's track turns
+// about the sliver that shows (the fingers on the handle contradict its
+// true pose: README, Known gaps, session 28), hides under the fist and is
+// dropped; once the knife stands upright in the lemon, it is not
 // split off the hand's cluster (the cutting board's footprint covers it) and,
 // split off, is read as a grater or the hand.
 TEST(PerceptionSimTest, DISABLED_KeepsTheKnifeInTheHand) {

@@ -90,7 +90,7 @@ struct TrackerOptions {
   // coasts: the true pose still costs a little less (tracker_test). At 4
   // the daemon's filter keeps more of the tools the hand carries, but loses
   // the spoon for a few frames on two of the perception test's seeds, and
-  // anchoring is worse: a track that lags behind a tool, not lost, makes
+  // anchoring is worse: a track that stays with a tool but off it, not lost, makes
   // its anchor a false positive (issue 4, 2026-12-24: README, Known gaps;
   // `anchord evaluate tracking|anchoring --occluded-cost C` measures it).
   float occluded_cost = 2.0f;

@@ -105,6 +105,10 @@ struct TrackerPool::Filter {
 
 namespace {
 
+std::vector<TrackerPool::Filter>::const_iterator FindFilter(const std::vector<TrackerPool::Filter>& filters, TrackId id) {
+  return std::find_if(filters.begin(), filters.end(), [&](const TrackerPool::Filter& f) { return f.state.id == id; });
+}
+
 struct Score {
   float cost = 0;  // sum over model points
   int inliers = 0, visible = 0, occluded = 0;
@@ -350,7 +354,8 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   table_plane_ = table_plane;
   const Table table(table_plane_, options_);
   updated_sequence_ = frame.sequence;
-  if (options_.search_radius_px > 0) {  // (with no track too: one seeded after this Update may be asked CostAt)
+  prepared_ = options_.search_radius_px == 0 || !filters_.empty();
+  if (!filters_.empty() && options_.search_radius_px > 0) {
     chroma_.resize(frame.colors.size());
     brightness_.resize(frame.colors.size());
     objects_.resize(frame.points.size());
@@ -533,7 +538,7 @@ bool TrackerPool::Drop(TrackId id) {
 
 std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   std::vector<int> pixels;
-  const auto it = std::find_if(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; });
+  const auto it = FindFilter(filters_, id);
   if (it == filters_.end() || !frame.organized()) return pixels;
   const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
   const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
@@ -563,11 +568,10 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
 
 std::optional<float> TrackerPool::CostAt(TrackId id, const Frame& frame, const Eigen::Vector3f& position,
                                          const Eigen::Quaternionf& orientation) const {
-  const auto it = std::find_if(filters_.begin(), filters_.end(), [&](const Filter& f) { return f.state.id == id; });
-  if (it == filters_.end()) return std::nullopt;
-  ANCHORING_THROW_UNLESS(updated_sequence_ == frame.sequence && frame.organized() &&
-                             (options_.search_radius_px == 0 || chroma_.size() == frame.points.size()),
-                         "not the frame last given to Update", frame.sequence, updated_sequence_.value_or(0));
+  const auto it = FindFilter(filters_, id);
+  ANCHORING_THROW_UNLESS(updated_sequence_ == frame.sequence && frame.organized(), "not the frame last given to Update",
+                         frame.sequence, updated_sequence_.value_or(0));
+  if (it == filters_.end() || !prepared_) return std::nullopt;
   const Observed seen{frame, chroma_, brightness_, objects_};
   return ScoreAt(*it, Pose{position, orientation.normalized()}, seen, options_, Table(table_plane_, options_)).cost;
 }

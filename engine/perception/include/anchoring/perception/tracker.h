@@ -210,7 +210,8 @@ class TrackerPool {
   /// centroid) turned by `orientation` (as TrackState's), against the frame
   /// last given to Update, which `frame` must be: the sum over the model's
   /// points of what each costs (see TrackerOptions::occluded_cost); the
-  /// lower, the better the pose fits. None when no track has that id. For
+  /// lower, the better the pose fits. None when no track has that id, or
+  /// when that Update had no track (it then prepares nothing to score on). For
   /// evaluation: a track that drifted while its cost at the object's true
   /// pose is higher than at its estimate was not failed by its search but by
   /// its likelihood, which prefers the wrong pose.
@@ -229,6 +230,7 @@ class TrackerPool {
   std::uint64_t models_learnt_ = 0;
   Eigen::Vector4f table_plane_ = Eigen::Vector4f::Zero();
   std::optional<std::uint64_t> updated_sequence_;  // of the frame last given to Update (CostAt's)
+  bool prepared_ = false;                          // and whether it prepared the arrays below for it
   std::vector<Filter> filters_;
   // For search_radius_px > 0, prepared by Update: the frame's chromaticity
   // and brightness per pixel, and its points with NaN on the bare table.

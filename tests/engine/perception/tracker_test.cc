@@ -264,10 +264,11 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
 // and the strip that shows is in its shadow (another shade of its colour, a
 // match about 1.5 sigma off). Priced at the default occluded_cost, 2 (as
 // much as a match one sigma off in depth and colour), an occluded model
-// point is cheaper than that strip: the daemon's filter slides its model
-// under the hand, where every point hides, and only coasts. Priced at 4, it
-// stays on the object. (So, in the simulated kitchen, with what shows of a
-// knife the fist lifts and a lagging estimate: README, Known gaps.)
+// point costs about as much as a point of that strip: the daemon's filter
+// slides its model under the hand, where every point hides, and only
+// coasts. Priced at 4, it stays on the object. (The knife the fist lifts in
+// the simulated kitchen is lost otherwise: the fingers on its handle make
+// the likelihood prefer a turned pose; README, Known gaps, session 28.)
 TEST(TrackerPoolTest, AnOccludedPointPricedAboveAFairMatchDoesNotHideTheModel) {
   auto run = [&](float occluded_cost, float cover) {
     TrackerOptions options = TrackerOptions::Annealed();

@@ -24,6 +24,7 @@ expect_usage "--tracker 'kalman'; use annealed or single" serve --source pcd:x -
 expect_usage "--tracker 'kalman'; use annealed or single" bench perception --tracker kalman
 expect_usage "--tracker 'kalman'; use annealed or single" models --data-dir /nonexistent --tracker kalman
 expect_usage "--occluded-cost must be in [0, 18]" evaluate tracking --occluded-cost 20
+expect_usage "--tracker-seed must be >= 0, not -1" evaluate tracking --tracker-seed -1
 
 cfg=$(mktemp); trap 'rm -f "$cfg"' EXIT
 echo '{"source": "pcd:x", "colour": "red"}' >"$cfg"

@@ -1,6 +1,7 @@
 #include "anchoring/cli/cli.h"
 
 #include <cctype>
+#include <cstdint>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -55,6 +56,11 @@ std::optional<int> TrackerFromFlag(const char* command, const po::variables_map&
       return UsageError(command, "--occluded-cost must be in [0, 18] (a model point's largest cost), not " +
                                      std::to_string(cost));
     out->occluded_cost = static_cast<float>(cost);
+  }
+  if (vm.count("tracker-seed")) {  // evaluate's study flag: how much a result owes to the filters' draws
+    const long long seed = vm["tracker-seed"].as<long long>();
+    if (seed < 0) return UsageError(command, "--tracker-seed must be >= 0, not " + std::to_string(seed));
+    out->seed = static_cast<std::uint64_t>(seed);
   }
   return std::nullopt;
 }

@@ -301,6 +301,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
     std::cout << Json{{"evaluate", "tracking"}, {"first_seed", first_seed}, {"seeds", seeds},
                       {"classifier", classifier}, {"tracker", vm["tracker"].as<std::string>()},
                       {"occluded_cost", options.perceiver.tracker.occluded_cost},
+             {"tracker_seed", options.perceiver.tracker.seed},
+                      {"tracker_seed", options.perceiver.tracker.seed},
                       {"objects", objects}, {"kept", kept},
                       {"drifted_frames", DriftJson(drifted)},
                       {"runs", runs}}
@@ -432,6 +434,9 @@ po::options_description EvaluateFlags() {
       ("occluded-cost", po::value<double>(),
        "tracking, anchoring, online-actions: the cost of an occluded model point in the filters' likelihood "
        "(perception::TrackerOptions::occluded_cost; default the filter's, 2)")
+      ("tracker-seed", po::value<long long>(),
+       "tracking, anchoring, online-actions: the seed of the filters' random draws "
+       "(perception::TrackerOptions::seed; default 1), to tell a change from the draws' noise")
       ("classifier", po::value<std::string>()->default_value("builtin"),
        "category classifier: builtin (cached in DATA_DIR/models, trained at first use) or none")
       ("max-frames", po::value<int>()->default_value(0), "frames per scenario from its start; 0: whole scenarios")

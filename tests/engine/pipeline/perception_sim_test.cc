@@ -260,6 +260,9 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
 // cluster could no longer take the spoon's track while that track was on the
 // spoon in contact (PerceiverOptions::contact_visible): the classifier read
 // parts of the arm as the spoon, and the track left it for 193 frames.
+// It passes with the filters' default draws (TrackerOptions::seed 1) but not
+// robustly: with seeds 2 and 3 stir seeds 1 and 3 lose the spoon (session
+// 30, `anchord evaluate tracking --tracker-seed N`; README, Known gaps).
 TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -32,7 +33,34 @@ struct Followed {
   std::vector<double> errors;
   DriftedFrames drifted;
   int lost = 0, relearnt_off = 0;
+  std::vector<FollowedFrame> history;  // from the frame after its track first lay on it
+  std::optional<Eigen::Vector3f> last_position;  // the object's true position the frame before
 };
+
+// The centroid of the object's truly visible points with depth, and the
+// share of its visible pixels without depth.
+struct VisiblePixels {
+  std::optional<Eigen::Vector3f> centroid;
+  double no_depth_fraction = 0;
+};
+
+VisiblePixels VisibleOf(const Frame& f, int id) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int with_depth = 0, without = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i) {
+    if (f.truth->labels[i] != id) continue;
+    if (std::isfinite(f.points[i].z())) {
+      sum += f.points[i].cast<double>();
+      ++with_depth;
+    } else {
+      ++without;
+    }
+  }
+  VisiblePixels out;
+  if (with_depth > 0) out.centroid = (sum / with_depth).cast<float>();
+  if (with_depth + without > 0) out.no_depth_fraction = static_cast<double>(without) / (with_depth + without);
+  return out;
+}
 
 // Whether at least half of a (non-empty) footprint truly is `label`.
 bool Mostly(const std::vector<int>& footprint, const Frame& f, int label) {
@@ -56,16 +84,32 @@ void CountDrift(const std::vector<int>& footprint, const Frame& f, int id, Drift
 
 }  // namespace
 
-std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (std::size_t i = 0; i < f.points.size(); ++i)
-    if (f.truth->labels[i] == id && std::isfinite(f.points[i].z())) {
-      sum += f.points[i].cast<double>();
-      ++n;
+std::optional<Eigen::Vector3f> VisibleCentroid(const Frame& f, int id) { return VisibleOf(f, id).centroid; }
+
+std::optional<LossOnset> FirstLoss(const std::vector<FollowedFrame>& frames) {
+  auto over = [](const FollowedFrame& r) {
+    return r.what != FollowedFrame::What::kScored || r.error_m > kKeptMedianDriftM;
+  };
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const FollowedFrame& r = frames[i];
+    const bool lost = r.what != FollowedFrame::What::kScored;
+    if (!lost) {
+      const std::size_t end = std::min(frames.size(), i + kOnsetFrames);
+      if (!std::all_of(frames.begin() + i, frames.begin() + end, over)) continue;
     }
-  if (n == 0) return std::nullopt;
-  return (sum / n).cast<float>();
+    LossOnset onset;
+    onset.frame = r.frame;
+    onset.how = r.what == FollowedFrame::What::kEnded        ? "ended"
+                : r.what == FollowedFrame::What::kRelearntOff ? "relearnt_off"
+                                                              : "drifted";
+    onset.visible_fraction = r.visible_fraction;
+    onset.no_depth_fraction = r.no_depth_fraction;
+    onset.step_m = r.step_m;
+    for (std::size_t j = i >= kHeldLookbackFrames ? i - kHeldLookbackFrames : 0; j <= i; ++j)
+      onset.held_before = onset.held_before || frames[j].held;
+    return onset;
+  }
+  return std::nullopt;
 }
 
 Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& options) {
@@ -88,7 +132,16 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
       if (!truth.count(id)) continue;
       category[id] = truth[id]->category;
       Followed& o = followed[id];
-      const std::optional<Eigen::Vector3f> visible = VisibleCentroid(f, id);
+      const VisiblePixels seen = VisibleOf(f, id);
+      const std::optional<Eigen::Vector3f>& visible = seen.centroid;
+      FollowedFrame record;
+      record.frame = k;
+      record.visible_fraction = truth[id]->projected_pixels > 0
+                                    ? static_cast<double>(truth[id]->visible_pixels) / truth[id]->projected_pixels
+                                    : 0.0;
+      record.no_depth_fraction = seen.no_depth_fraction;
+      if (o.last_position) record.step_m = (truth[id]->position_camera - *o.last_position).norm();
+      o.last_position = truth[id]->position_camera;
       // The point a track follows: its own position when it learnt its model,
       // fixed to the object and turned with it since.
       auto take_reference = [&](const perception::TrackState& s) {
@@ -110,6 +163,8 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
                                    [&](const perception::TrackState& s) { return s.id == *o.track; });
       if (it == tracks.end()) {
         ++o.lost;
+        record.what = FollowedFrame::What::kEnded;
+        o.history.push_back(record);
         continue;
       }
       if (it->model_generation != o.generation) {
@@ -117,6 +172,8 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
         if (!LearntOn(perceiver.Footprint(it->id, f), f, id)) {
           ++o.relearnt_off;
           ++o.lost;
+          record.what = FollowedFrame::What::kRelearntOff;
+          o.history.push_back(record);
           continue;
         }
         take_reference(*it);
@@ -125,6 +182,9 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
       const Eigen::Vector3f true_position =
           truth[id]->position_camera + table_from_camera.linear().transpose() * (turned * o.offset);
       o.errors.push_back((it->position - true_position).norm());
+      record.error_m = o.errors.back();
+      record.held = it->held;
+      o.history.push_back(record);
       if (o.errors.back() > kKeptMedianDriftM) {
         CountDrift(perceiver.Footprint(it->id, f), f, id, o.drifted);
         const Eigen::Quaternionf camera_from_table(table_from_camera.linear().transpose());
@@ -152,6 +212,7 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
     t.median_error_m = Median(o.errors);
     t.drifted = o.drifted;
     t.max_error_m = o.errors.empty() ? 0 : *std::max_element(o.errors.begin(), o.errors.end());
+    t.onset = FirstLoss(o.history);
     out.objects.push_back(std::move(t));
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

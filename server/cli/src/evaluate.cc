@@ -19,8 +19,10 @@
 //              and max drift, frames lost, where a drifted track lay: on
 //              its object, the hand, something else, or unseen; and in how
 //              many of those frames its likelihood fit its estimate better
-//              than the object's true pose). Prints a
-//              Markdown table, or with --json one object with a "runs" array.
+//              than the object's true pose; and where each track first
+//              lost its object, pipeline::FirstLoss, with a summary over
+//              the objects not kept). Prints a Markdown table, or with
+//              --json one object with a "runs" array and a "losses" summary.
 //   classifier (issue 4) the built-in classifier on clusters the segmenter
 //              cuts from N scenarios it was not trained on (10 frames each,
 //              seeds from --seed on), labelled by the truth: accuracy, and per
@@ -209,6 +211,36 @@ Json DriftJson(const pipeline::DriftedFrames& d) {
           {"estimate_fits_better", d.estimate_fits_better}};
 }
 
+Json OnsetJson(const std::optional<pipeline::LossOnset>& onset) {
+  if (!onset) return nullptr;
+  return {{"frame", onset->frame},
+          {"how", onset->how},
+          {"visible_fraction", Round(onset->visible_fraction, 1000)},
+          {"no_depth_fraction", Round(onset->no_depth_fraction, 1000)},
+          {"step_m", Round(onset->step_m, 1e5)},
+          {"held_before", onset->held_before}};
+}
+
+// Where the objects not kept were first lost (pipeline::FirstLoss): by how
+// much of the object showed then, whether their track was held just before,
+// whether a third of what showed had no depth, and how.
+struct Losses {
+  int objects = 0, under_quarter = 0, under_half = 0, over_half = 0, held_before = 0, no_depth = 0;
+  std::map<std::string, int> how;
+  void Add(const pipeline::LossOnset& o) {
+    ++objects;
+    ++(o.visible_fraction < 0.25 ? under_quarter : o.visible_fraction < 0.5 ? under_half : over_half);
+    held_before += o.held_before;
+    no_depth += o.no_depth_fraction >= 1.0 / 3;
+    ++how[o.how];
+  }
+  Json ToJson() const {
+    return {{"objects", objects},        {"visible_under_0.25", under_quarter}, {"visible_0.25_to_0.5", under_half},
+            {"visible_over_0.5", over_half}, {"held_before", held_before},      {"no_depth_over_a_third", no_depth},
+            {"how", how}};
+  }
+};
+
 int RunTrackingEvaluation(const po::variables_map& vm) {
   int seeds = 0;
   std::uint64_t first_seed = 0;
@@ -233,6 +265,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
         << "|---|---|---|---|---|---|---|\n";
   int kept = 0, objects = 0;
   pipeline::DriftedFrames drifted;
+  Losses losses;
   // Each (action, seed) is its own run, on two threads (the reference
   // machine's cores); the report keeps their order.
   struct Job {
@@ -279,6 +312,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
       const bool ok = o.kept();
       kept += ok;
       drifted += o.drifted;
+      if (!ok && o.onset) losses.Add(*o.onset);
       objs.push_back({{"object_id", o.object_id},
                       {"category", o.category},
                       {"tracked", o.tracked},
@@ -289,6 +323,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                       {"median_error_m", Round(o.median_error_m, 1e5)},
                       {"max_error_m", Round(o.max_error_m, 1e5)},
                       {"drifted_frames", DriftJson(o.drifted)},
+                      {"onset", OnsetJson(o.onset)},
                       {"kept", ok}});
       table << "| " << action << " | " << job.seed << " | " << o.object_id << " | " << o.category << " | "
             << Fixed(o.median_error_m * 1000, 1) << " | " << Fixed(o.max_error_m * 1000, 1) << " | "
@@ -304,6 +339,7 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
                       {"tracker_seed", options.perceiver.tracker.seed},
                       {"objects", objects}, {"kept", kept},
                       {"drifted_frames", DriftJson(drifted)},
+                      {"losses", losses.ToJson()},
                       {"runs", runs}}
                      .dump()
               << "\n";
@@ -313,7 +349,11 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
               << "Frames drifted over " << pipeline::kKeptMedianDriftM * 1000 << " mm, by where the track lay: "
               << "on its object " << drifted.on_object << ", on the hand " << drifted.on_hand << ", on something else "
               << drifted.on_other << ", unseen " << drifted.unseen << "; in " << drifted.estimate_fits_better
-              << " of them the likelihood fits the track's estimate better than the true pose.\n";
+              << " of them the likelihood fits the track's estimate better than the true pose.\n"
+              << "Where the " << losses.objects << " objects not kept were first lost: while under a quarter of the "
+              << "object showed " << losses.under_quarter << ", a quarter to half " << losses.under_half
+              << ", over half " << losses.over_half << "; the track held just before " << losses.held_before
+              << "; a third or more of what showed without depth " << losses.no_depth << ".\n";
   }
   return kExitOk;
 }

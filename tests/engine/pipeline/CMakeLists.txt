@@ -7,3 +7,4 @@ anchoring_add_test(pipeline_real_actions_test SRCS real_actions_test.cc DEPS anc
 anchoring_add_test(pipeline_planner_test SRCS planner_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_training_jobs_test SRCS training_jobs_test.cc DEPS anchoring::pipeline LABEL unit)
 anchoring_add_test(pipeline_camera_view_test SRCS camera_view_test.cc DEPS anchoring::pipeline LABEL unit)
+anchoring_add_test(pipeline_tracking_evaluation_test SRCS tracking_evaluation_test.cc DEPS anchoring::pipeline LABEL unit)

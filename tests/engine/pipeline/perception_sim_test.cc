@@ -175,6 +175,12 @@ void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>&
       EXPECT_EQ(o.median_error_m > pipeline::kKeptMedianDriftM,
                 o.drifted.total() >= o.scored_frames - o.scored_frames / 2)
           << name << ": " << o.drifted.total() << " drifted of " << o.scored_frames;
+      if (o.onset)
+        std::cout << "  first lost at frame " << o.onset->frame << " (" << o.onset->how << "), "
+                  << o.onset->visible_fraction * 100 << "% of it showing, " << o.onset->no_depth_fraction * 100
+                  << "% of that without depth, held just before: " << o.onset->held_before << "\n";
+      // A frame lost is a loss (pipeline::FirstLoss).
+      EXPECT_TRUE(o.lost_frames == 0 || o.onset.has_value()) << name;
       if (!kept.count(o.category)) continue;
       EXPECT_EQ(o.lost_frames, 0) << name;
       EXPECT_LE(o.median_error_m, pipeline::kKeptMedianDriftM) << name;

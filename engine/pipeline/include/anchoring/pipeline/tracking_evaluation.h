@@ -29,6 +29,15 @@
 // frame, the drift is the likelihood's fault, which a wider search would
 // not mend; otherwise its search missed a pose that fits better.
 //
+// Where the track first lost its object (TrackedObject::onset, FirstLoss):
+// the first frame from which its error stays over kKeptMedianDriftM for
+// kOnsetFrames frames (or to the end), or the first frame it is lost,
+// whichever comes first; and what the object and the track were doing then:
+// how much of the object truly showed, how much of that had no depth (a
+// metal blade facing the projector), how fast it moved, and whether the
+// track was held (not run) in the kHeldLookbackFrames frames before. A kept
+// object can have one (a drift it recovered from); every lost one has one.
+//
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes
 // (about 10 s a scenario on the reference machine).
@@ -78,6 +87,34 @@ struct DriftedFrames {
   }
 };
 
+/// A drift counts as the loss's onset once it lasts this many frames.
+constexpr int kOnsetFrames = 10;
+/// A track held in any of this many frames before the onset was held "just before".
+constexpr int kHeldLookbackFrames = 8;
+
+/// One frame of an object of interest, once a track lay on it.
+struct FollowedFrame {
+  enum class What { kScored, kEnded, kRelearntOff };
+  int frame = 0;
+  What what = What::kScored;
+  double error_m = 0;           // scored frames
+  double visible_fraction = 0;  // its truly visible pixels over the pixels it would cover alone
+  double no_depth_fraction = 0; // of its visible pixels, those without depth
+  double step_m = 0;            // how far the object truly moved since the frame before
+  bool held = false;            // its track was held (scored frames)
+};
+
+/// Where a track first lost its object (see above).
+struct LossOnset {
+  int frame = 0;
+  std::string how;  // "drifted", "ended" (the track was dropped) or "relearnt_off"
+  double visible_fraction = 0, no_depth_fraction = 0, step_m = 0;
+  bool held_before = false;
+};
+
+/// The onset in an object's frames, in order; none when its track never lost it.
+std::optional<LossOnset> FirstLoss(const std::vector<FollowedFrame>& frames);
+
 struct TrackedObject {
   int object_id = 0;
   std::string category;
@@ -88,6 +125,7 @@ struct TrackedObject {
   double median_error_m = 0, max_error_m = 0;
   DriftedFrames drifted;
   bool tracked = false;      // a track ever lay on it
+  std::optional<LossOnset> onset;
   bool kept() const { return tracked && lost_frames == 0 && median_error_m <= kKeptMedianDriftM; }
 };
 

@@ -35,8 +35,9 @@
 // whichever comes first; and what the object and the track were doing then:
 // how much of the object truly showed, how much of that had no depth (a
 // metal blade facing the projector), how fast it moved, and whether the
-// track was held (not run) in the kHeldLookbackFrames frames before. A kept
-// object can have one (a drift it recovered from); every lost one has one.
+// track was held (not run) then or in the kHeldLookbackFrames frames
+// before. A kept object can have one (a drift it recovered from); every
+// lost one has one.
 //
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes
@@ -89,7 +90,7 @@ struct DriftedFrames {
 
 /// A drift counts as the loss's onset once it lasts this many frames.
 constexpr int kOnsetFrames = 10;
-/// A track held in any of this many frames before the onset was held "just before".
+/// A track held at the onset or in any of this many frames before it was held "just before".
 constexpr int kHeldLookbackFrames = 8;
 
 /// One frame of an object of interest, once a track lay on it.

@@ -105,6 +105,7 @@ std::optional<LossOnset> FirstLoss(const std::vector<FollowedFrame>& frames) {
     onset.visible_fraction = r.visible_fraction;
     onset.no_depth_fraction = r.no_depth_fraction;
     onset.step_m = r.step_m;
+    onset.estimate_fits_better = r.estimate_fits_better;
     for (std::size_t j = i >= kHeldLookbackFrames ? i - kHeldLookbackFrames : 0; j <= i; ++j)
       onset.held_before = onset.held_before || frames[j].held;
     return onset;
@@ -184,7 +185,6 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
       o.errors.push_back((it->position - true_position).norm());
       record.error_m = o.errors.back();
       record.held = it->held;
-      o.history.push_back(record);
       if (o.errors.back() > kKeptMedianDriftM) {
         CountDrift(perceiver.Footprint(it->id, f), f, id, o.drifted);
         const Eigen::Quaternionf camera_from_table(table_from_camera.linear().transpose());
@@ -192,8 +192,10 @@ Result<TrackingEvaluation> EvaluateTracking(const TrackingEvaluationOptions& opt
                                                     o.track_orientation;
         const std::optional<float> at_estimate = perceiver.CostAt(it->id, f, it->position, it->orientation);
         const std::optional<float> at_truth = perceiver.CostAt(it->id, f, true_position, true_orientation);
-        if (at_estimate && at_truth && *at_estimate < *at_truth) ++o.drifted.estimate_fits_better;
+        record.estimate_fits_better = at_estimate && at_truth && *at_estimate < *at_truth;
+        o.drifted.estimate_fits_better += record.estimate_fits_better;
       }
+      o.history.push_back(record);
     }
   }
   TrackingEvaluation out;

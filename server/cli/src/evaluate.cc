@@ -218,26 +218,30 @@ Json OnsetJson(const std::optional<pipeline::LossOnset>& onset) {
           {"visible_fraction", Round(onset->visible_fraction, 1000)},
           {"no_depth_fraction", Round(onset->no_depth_fraction, 1000)},
           {"step_m", Round(onset->step_m, 1e5)},
-          {"held_before", onset->held_before}};
+          {"held_before", onset->held_before},
+          {"estimate_fits_better", onset->estimate_fits_better}};
 }
 
 // Where the objects not kept were first lost (pipeline::FirstLoss): by how
 // much of the object showed then, whether their track was held just before,
-// whether a third of what showed had no depth, and how.
+// whether a third of what showed had no depth, whether the estimate fit
+// better than the truth, and how.
 struct Losses {
-  int objects = 0, under_quarter = 0, under_half = 0, over_half = 0, held_before = 0, no_depth = 0;
+  int objects = 0, under_quarter = 0, under_half = 0, over_half = 0, held_before = 0, no_depth = 0,
+      estimate_fits_better = 0;
   std::map<std::string, int> how;
   void Add(const pipeline::LossOnset& o) {
     ++objects;
     ++(o.visible_fraction < 0.25 ? under_quarter : o.visible_fraction < 0.5 ? under_half : over_half);
     held_before += o.held_before;
     no_depth += o.no_depth_fraction >= 1.0 / 3;
+    estimate_fits_better += o.estimate_fits_better;
     ++how[o.how];
   }
   Json ToJson() const {
     return {{"objects", objects},        {"visible_under_0.25", under_quarter}, {"visible_0.25_to_0.5", under_half},
             {"visible_over_0.5", over_half}, {"held_before", held_before},      {"no_depth_over_a_third", no_depth},
-            {"how", how}};
+            {"estimate_fits_better", estimate_fits_better}, {"how", how}};
   }
 };
 
@@ -353,7 +357,8 @@ int RunTrackingEvaluation(const po::variables_map& vm) {
               << "Where the " << losses.objects << " objects not kept were first lost: while under a quarter of the "
               << "object showed " << losses.under_quarter << ", a quarter to half " << losses.under_half
               << ", over half " << losses.over_half << "; the track held just before " << losses.held_before
-              << "; a third or more of what showed without depth " << losses.no_depth << ".\n";
+              << "; a third or more of what showed without depth " << losses.no_depth
+              << "; the estimate fitting better than the true pose " << losses.estimate_fits_better << ".\n";
   }
   return kExitOk;
 }

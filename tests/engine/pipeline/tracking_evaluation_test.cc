@@ -52,6 +52,7 @@ TEST(FirstLossTest, ALastingDriftStartsWhereTheErrorFirstStaysOver) {
   for (int k = 30; k < 60; ++k) frames[k] = Scored(k, 0.02 + 0.001 * k, 0.2);
   frames[30].no_depth_fraction = 0.5;
   frames[30].step_m = 0.02;
+  frames[31].estimate_fits_better = true;  // a frame later: not the onset's
   const std::optional<LossOnset> onset = FirstLoss(frames);
   ASSERT_TRUE(onset.has_value());
   EXPECT_EQ(onset->frame, 30);
@@ -60,6 +61,9 @@ TEST(FirstLossTest, ALastingDriftStartsWhereTheErrorFirstStaysOver) {
   EXPECT_DOUBLE_EQ(onset->no_depth_fraction, 0.5);
   EXPECT_DOUBLE_EQ(onset->step_m, 0.02);
   EXPECT_FALSE(onset->held_before);
+  EXPECT_FALSE(onset->estimate_fits_better);
+  frames[30].estimate_fits_better = true;
+  EXPECT_TRUE(FirstLoss(frames)->estimate_fits_better);
 }
 
 TEST(FirstLossTest, ADriftIntoTheEndOfTheScenarioCountsThoughShorterThanTheRun) {

@@ -34,10 +34,11 @@
 // kOnsetFrames frames (or to the end), or the first frame it is lost,
 // whichever comes first; and what the object and the track were doing then:
 // how much of the object truly showed, how much of that had no depth (a
-// metal blade facing the projector), how fast it moved, and whether the
-// track was held (not run) then or in the kHeldLookbackFrames frames
-// before. A kept object can have one (a drift it recovered from); every
-// lost one has one.
+// metal blade facing the projector), how fast it moved, whether the track
+// was held (not run) then or in the kHeldLookbackFrames frames before, and
+// whether its estimate then fit better than the true pose (as above). A
+// kept object can have one (a drift it recovered from); every lost one has
+// one.
 //
 // `anchord evaluate tracking` runs this over several seeds; the perception
 // test runs one seed and asserts on it. Pure but for the time it takes
@@ -103,6 +104,8 @@ struct FollowedFrame {
   double no_depth_fraction = 0; // of its visible pixels, those without depth
   double step_m = 0;            // how far the object truly moved since the frame before
   bool held = false;            // its track was held (scored frames)
+  bool estimate_fits_better = false;  // drifted (scored) frames: the track's likelihood costs less at its
+                                      // estimate than at the object's true pose (DriftedFrames)
 };
 
 /// Where a track first lost its object (see above).
@@ -111,6 +114,7 @@ struct LossOnset {
   std::string how;  // "drifted", "ended" (the track was dropped) or "relearnt_off"
   double visible_fraction = 0, no_depth_fraction = 0, step_m = 0;
   bool held_before = false;
+  bool estimate_fits_better = false;  // at the onset: the likelihood, not the search, led it off
 };
 
 /// The onset in an object's frames, in order; none when its track never lost it.

@@ -178,7 +178,8 @@ void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>&
       if (o.onset)
         std::cout << "  first lost at frame " << o.onset->frame << " (" << o.onset->how << "), "
                   << o.onset->visible_fraction * 100 << "% of it showing, " << o.onset->no_depth_fraction * 100
-                  << "% of that without depth, held just before: " << o.onset->held_before << "\n";
+                  << "% of that without depth, held just before: " << o.onset->held_before
+                  << ", the estimate fitting better than the truth: " << o.onset->estimate_fits_better << "\n";
       // A frame lost is a loss (pipeline::FirstLoss).
       EXPECT_TRUE(o.lost_frames == 0 || o.onset.has_value()) << name;
       if (!kept.count(o.category)) continue;

@@ -294,6 +294,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     footprints[t] = pool_.Footprint(tracks[t].id, frame);
     const std::vector<CategoryScore>& categories = memory_[tracks[t].id.value()].categories;
     deformable[t] = !categories.empty() && categories.front().category == options_.occluder_category;
+    pool_.SetCarriable(tracks[t].id, !deformable[t]);  // a fist does not carry the hand
     // About the spacing of the model's points on the image: the model holds
     // model_points of the model_pixels pixels it was learned from.
     const double spacing = std::sqrt(static_cast<double>(memory_[tracks[t].id.value()].model_pixels) /
@@ -444,6 +445,10 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
     for (std::size_t t = 0; t < tracks.size() && known; ++t) {
       const TrackMemory& m = memory_[tracks[t].id.value()];
       if (own[t] >= 0 || redetected[t] || absorbed[t] || TopCategory(m.categories) != top) continue;
+      // Not while a fist carries it: the part is as likely the fist (issue
+      // 4, session 30: slice seed 1's carried knife re-learnt from the
+      // hand's cluster in frame 86).
+      if (tracks[t].carried) continue;
       // Not from a part of the hand's cluster while the track is on its
       // object in contact: it shares a cluster, shows contact_visible of its
       // model and matches contact_support of that. Such a part is as likely
@@ -530,9 +535,10 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       }
       // A held track is not re-learnt: it lies still where its model fits,
       // and its cluster is as likely a part of it (a bowl that the hand and
-      // spoon cut in two) as the whole.
+      // spoon cut in two) as the whole. Nor a carried one: its cluster is
+      // as likely the fist with it.
       if (++m.frames_since_refresh >= static_cast<std::uint64_t>(options_.refresh_every_frames) && whole &&
-          !s.held) {
+          !s.held && !s.carried) {
         pool_.Refresh(s.id, frame, seg.clusters[own[t]]);
         m.model_pixels = n;
         m.frames_since_refresh = 0;

@@ -72,6 +72,7 @@ enum class Evidence { kInlier, kOutlier, kOccluded, kUnknown };
 struct Pose {
   Eigen::Vector3f t = Eigen::Vector3f::Zero();
   Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+  Eigen::Vector3f pivot = Eigen::Vector3f::Zero();  // carried: the grip's pivot, relative to the centroid, unturned
 };
 
 // exp of a rotation vector (axis * angle) as a unit quaternion.
@@ -101,6 +102,21 @@ struct TrackerPool::Filter {
   std::vector<float> log_weights;
   Eigen::Vector3d still_sum = Eigen::Vector3d::Zero();  // of the estimates since it has been still
   std::uint64_t rng = 0;                                 // its random stream's state
+  // The fist that may carry it (TrackerOptions::carry_in_grip).
+  struct Grip {
+    bool carriable = true;  // not the hand's own track (SetCarriable)
+    bool armed = false;     // held, and a fist in contact: its centre is followed
+    int settled = 0;        // armed: frames in a row the fist stepped under grip_settle_m (it waits for 3)
+    int armed_frames = 0;   // frames since it was armed
+    bool on = false;        // carried
+    int stay_frames = 0;    // carried: frames in a row `stay` fit better than the carried pose
+    Pose stay;              // carried: where it would be had the fist let go
+    Eigen::Vector3f centre = Eigen::Vector3f::Zero();   // the fist's visible centre
+    Eigen::Vector3f step = Eigen::Vector3f::Zero();     // its last step
+    Eigen::Vector3f settled_at = Eigen::Vector3f::Zero();
+    Eigen::Vector2f chroma = Eigen::Vector2f::Zero();  // its colour
+    Pose rest;  // the object's pose when the fist settled: the carry starts from there
+  } grip;
 };
 
 namespace {
@@ -117,6 +133,8 @@ struct Score {
 
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
 constexpr float kNeutralCost = 2.0f;    // an unknown point (out of view, no depth): no evidence either way
+constexpr int kFirstMeanShiftIterations = 5;  // finding the fist that arms a grip, from the contact's centroid
+constexpr int kSettledFrames = 3;             // TrackerOptions::grip_settle_m
 
 // The table, when Update was given one. No model point goes into it: each
 // was learnt above the segmenter's height cut, so a pose that puts one
@@ -154,6 +172,80 @@ struct Observed {
   const std::vector<float>& brightness;
   const std::vector<Eigen::Vector3f>& objects;
 };
+
+// The fist's centre (TrackerOptions::carry_in_grip): from `c`, the mean of
+// the frame's points (not the bare table) within `radius` of it whose
+// chromaticity is within `gate` of `chroma`, iterated. It stays where it is
+// when fewer than 10 points are found; `mean_chroma`, when given, is set to
+// the last mean's colour.
+Eigen::Vector3f MeanShift(Eigen::Vector3f c, const Observed& seen, float radius, const Eigen::Vector2f& chroma,
+                          float gate, int iterations, Eigen::Vector2f* mean_chroma) {
+  const Frame& frame = seen.frame;
+  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
+  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
+  for (int it = 0; it < iterations; ++it) {
+    if (!(c.z() > 0.05f)) return c;
+    const int u = static_cast<int>(std::lround(fx * c.x() / c.z() + cx));
+    const int v = static_cast<int>(std::lround(fy * c.y() / c.z() + cy));
+    const int r = static_cast<int>(std::ceil(fx * radius / std::max(0.1f, c.z() - radius)));
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Vector2d chroma_sum = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (int vv = std::max(0, v - r); vv <= std::min(frame.height - 1, v + r); ++vv)
+      for (int uu = std::max(0, u - r); uu <= std::min(frame.width - 1, u + r); ++uu) {
+        const std::size_t q = static_cast<std::size_t>(vv) * frame.width + uu;
+        const Eigen::Vector3f& p = seen.objects[q];
+        if (!std::isfinite(p.z()) || (p - c).squaredNorm() > radius * radius) continue;
+        if ((seen.chroma[q] - chroma).norm() > gate) continue;
+        sum += p.cast<double>();
+        chroma_sum += seen.chroma[q].cast<double>();
+        ++n;
+      }
+    if (n < 10) return c;
+    c = (sum / n).cast<float>();
+    if (mean_chroma) *mean_chroma = (chroma_sum / n).cast<float>();
+  }
+  return c;
+}
+
+// The occluders touching the model at `pose`: observed in front of a model
+// point by more than occlusion_margin_m and less than grip_contact_m. Their
+// count, and (when any) their centroid and mean chromaticity.
+int Contact(const TrackerPool::Filter& f, const Pose& pose, const Observed& seen, const TrackerOptions& o,
+            Eigen::Vector3f* centroid, Eigen::Vector2f* chroma) {
+  const Frame& frame = seen.frame;
+  const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
+  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
+  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Vector2d chroma_sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (const Eigen::Vector3f& offset : f.model) {
+    const Eigen::Vector3f p = pose.t + rotation * offset;
+    if (!(p.z() > 0.05f)) continue;
+    const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+    const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+    if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
+    const std::size_t q = static_cast<std::size_t>(v) * frame.width + u;
+    const Eigen::Vector3f& obs = frame.points[q];
+    if (std::isfinite(obs.z()) && obs.z() < p.z() - o.occlusion_margin_m && obs.z() > p.z() - o.grip_contact_m) {
+      sum += obs.cast<double>();
+      chroma_sum += seen.chroma[q].cast<double>();
+      ++n;
+    }
+  }
+  if (n > 0) {
+    *centroid = (sum / n).cast<float>();
+    *chroma = (chroma_sum / n).cast<float>();
+  }
+  return n;
+}
+
+// The grip's pivot: grip_pivot_depth_m behind the fist's visible centre,
+// along the camera's ray (the fist wraps the handle).
+Eigen::Vector3f Pivot(const Eigen::Vector3f& centre, const TrackerOptions& o) {
+  return centre + o.grip_pivot_depth_m * centre.normalized();
+}
 
 Score ScoreAt(const TrackerPool::Filter& f, const Pose& pose, const Observed& seen, const TrackerOptions& o,
               const Table& table) {
@@ -288,7 +380,7 @@ void LearnModel(TrackerPool::Filter& f, const Frame& frame, const std::vector<in
 
 TrackerPool::TrackerPool(TrackerOptions options) : options_(options) {
   ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0 && options_.annealing_layers > 0 &&
-                             options_.search_radius_px >= 0 && options_.threads > 0,
+                             options_.search_radius_px >= 0 && options_.threads > 0 && options_.grip_iterations > 0,
                          options_.particles, options_.model_points, options_.annealing_layers,
                          options_.search_radius_px, options_.threads);
 }
@@ -336,8 +428,10 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
     const Eigen::Vector3f shift = centroid - f.state.position;
     const Eigen::Quaternionf unturn = f.state.orientation.conjugate();
     for (Pose& p : f.particles) {
+      const Eigen::Vector3f pivot = p.q * p.pivot;  // from the old centroid
       p.t += shift;
       p.q = (p.q * unturn).normalized();
+      p.pivot = p.q.conjugate() * (pivot - shift);
     }
     f.state.orientation = Eigen::Quaternionf::Identity();
     f.still_sum += f.state.still_frames * shift.cast<double>();
@@ -355,7 +449,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
   const Table table(table_plane_, options_);
   updated_sequence_ = frame.sequence;
   prepared_ = options_.search_radius_px == 0 || !filters_.empty();
-  if (!filters_.empty() && options_.search_radius_px > 0) {
+  if (!filters_.empty() && (options_.search_radius_px > 0 || options_.carry_in_grip)) {
     chroma_.resize(frame.colors.size());
     brightness_.resize(frame.colors.size());
     objects_.resize(frame.points.size());
@@ -379,10 +473,68 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     // Held: still, and nothing here says it moved (see tracker.h). Its
     // filter is not run; the particles wait where they were.
     f.state.held = false;
+    Filter::Grip& grip = f.grip;
+    if (grip.on) f.state.still_frames = 0;  // a carried object is not held
+    bool carry_starts = false;
     if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
       const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
       const Score here = ScoreAt(f, rest, seen, options_, table);
-      if (here.contradicting <= options_.hold_max_contradiction * (here.inliers + here.contradicting)) {
+      const bool contradicted =
+          here.contradicting > options_.hold_max_contradiction * (here.inliers + here.contradicting);
+      if (options_.carry_in_grip && grip.carriable) {
+        // A fist in contact with a held object that mostly does not show:
+        // follow its centre, and carry the object once it moves.
+        Eigen::Vector3f centroid;
+        Eigen::Vector2f chroma;
+        const int touched = Contact(f, rest, seen, options_, &centroid, &chroma);
+        if (!grip.armed) {
+          if (touched > 0 && touched >= options_.grip_min_contact * model_size &&
+              here.visible < options_.grip_max_visible * model_size) {
+            grip.armed = true;
+            grip.chroma = chroma;
+            grip.centre = grip.settled_at = MeanShift(centroid, seen, options_.grip_radius_m, grip.chroma,
+                                                      options_.grip_colour_gate, kFirstMeanShiftIterations, &grip.chroma);
+            grip.step.setZero();
+            grip.settled = 0;
+            grip.armed_frames = 0;
+            grip.rest = rest;
+          }
+        } else {
+          const Eigen::Vector3f before = grip.centre;
+          grip.centre = MeanShift(grip.centre, seen, options_.grip_radius_m, grip.chroma,
+                                  options_.grip_colour_gate, options_.grip_iterations, nullptr);
+          grip.step = grip.centre - before;
+          ++grip.armed_frames;
+          if (grip.settled < kSettledFrames) {  // the hand still arriving: it would drag the object
+            grip.settled = grip.step.norm() < options_.grip_settle_m ? grip.settled + 1 : 0;
+            grip.settled_at = grip.centre;
+            grip.rest = rest;
+          } else if ((grip.centre - grip.settled_at).norm() > options_.grip_start_m) {
+            carry_starts = true;
+          } else if (2 * touched < options_.grip_min_contact * model_size) {
+            grip.armed = false;  // the fist left it
+          }
+        }
+        // Contradicted: the settled fist moved it; before the fist settled,
+        // what touches it is as likely the object itself, lifted (a spoon
+        // held a moment too long).
+        if (grip.armed && contradicted) {
+          if (grip.armed_frames >= kSettledFrames) carry_starts = true;
+          else grip.armed = false;
+        }
+      }
+      if (carry_starts) {
+        // Carried from where it lay, about the pivot the fist holds it by.
+        grip.on = true;
+        grip.armed = false;
+        grip.stay_frames = 0;
+        grip.stay = grip.rest;
+        for (Pose& p : f.particles) {
+          p.t = grip.rest.t;
+          p.q = grip.rest.q;
+          p.pivot = p.q.conjugate() * (Pivot(grip.settled_at, options_) - p.t);
+        }
+      } else if (!contradicted) {
         f.state.held = true;
         f.state.position = rest.t;
         f.state.velocity.setZero();
@@ -399,10 +551,20 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       f.state.still_frames = 0;  // it moves: track it
       f.still_sum.setZero();
     }
+    f.state.carried = grip.on;
+    if (grip.on && !carry_starts) {  // the fist moves on
+      const Eigen::Vector3f before = grip.centre;
+      grip.centre = MeanShift(grip.centre + grip.step, seen, options_.grip_radius_m, grip.chroma,
+                              options_.grip_colour_gate, options_.grip_iterations, nullptr);
+      grip.step = grip.centre - before;
+    }
     const Score at_prediction = ScoreAt(f, predicted, seen, options_, table);
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
-    if (visible_fraction < options_.min_visible_fraction) {
+    // Pinned: carried while little of it shows; it turns about the pivot.
+    const bool pinned = grip.on && visible_fraction < options_.grip_pin_visible;
+    const Eigen::Vector3f pivot = Pivot(grip.centre, options_);
+    if (visible_fraction < options_.min_visible_fraction && !grip.on) {
       // Occluded: coast on the damped velocity, keep the particle cloud with it.
       f.state.position = predicted.t;
       f.state.orientation = predicted.q;
@@ -418,12 +580,19 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     }
     // A step of `drift` and `turn` plus a random walk of `scale` times the
     // motion model's; the rotation turns the model about its centroid.
+    // Pinned, the centroid follows from the turn about the pivot, with
+    // grip_noise_m of noise, and the turn's walk is grip_rotation_ratio wider.
+    const float turn_sigma = pinned ? options_.grip_rotation_ratio * rotation_sigma : rotation_sigma;
     auto walk = [&](Pose& p, const Eigen::Vector3f& drift, const Eigen::Quaternionf& turn_by, float scale) {
-      p.t += drift + scale * options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
-      if (rotation_sigma > 0)
-        p.q = (ExpRotation(scale * rotation_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
+      if (!pinned)
+        p.t += drift + scale * options_.motion_sigma_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
+      if (turn_sigma > 0)
+        p.q = (ExpRotation(scale * turn_sigma * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng))) *
                turn_by * p.q)
                   .normalized();
+      if (pinned)
+        p.t = pivot - p.q * p.pivot +
+              scale * options_.grip_noise_m * Eigen::Vector3f(Gaussian(f.rng), Gaussian(f.rng), Gaussian(f.rng));
     };
     // Predict: constant (damped) linear and angular velocity plus the walk.
     for (Pose& p : f.particles) walk(p, f.state.velocity, turn, 1.0f);
@@ -481,8 +650,39 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       }
       f.particles.swap(resampled);
     }
-    const Score at_estimate = ScoreAt(f, Pose{f.state.position, f.state.orientation}, seen, options_, table);
-    RecordEvidence(f.state, at_estimate, model_size, options_);
+    Score at_estimate = ScoreAt(f, Pose{f.state.position, f.state.orientation}, seen, options_, table);
+    if (grip.on) {
+      // It shows: the pivot follows the estimate.
+      if (!pinned)
+        for (Pose& p : f.particles) p.pivot = p.q.conjugate() * (pivot - p.t);
+      // Let go: the object stays where it was while the fist moves on.
+      // `stay` is the last carried pose that fit at least as well as the
+      // next one: while the fist drags the carried pose off an object it
+      // let go, `stay` keeps to the object.
+      const Score stay = ScoreAt(f, grip.stay, seen, options_, table);
+      if (stay.cost < at_estimate.cost) {
+        ++grip.stay_frames;
+      } else {
+        grip.stay_frames = 0;
+        grip.stay = Pose{f.state.position, f.state.orientation};
+      }
+      if (grip.stay_frames >= options_.grip_release_frames &&
+          stay.visible >= options_.grip_release_visible * model_size) {
+        grip.on = false;
+        const Eigen::Vector3f back = grip.stay.t - f.state.position;
+        for (Pose& p : f.particles) p.t += back;
+        f.state.position = grip.stay.t;
+        f.state.orientation = grip.stay.q;
+        at_estimate = stay;
+      }
+    }
+    if (grip.on && at_estimate.visible < options_.min_visible_fraction * model_size) {
+      // Carried out of sight, in the fist: occluded, not unsupported.
+      f.state.visible = static_cast<float>(at_estimate.visible) / std::max(1, model_size);
+      ++f.state.occluded_frames;
+    } else {
+      RecordEvidence(f.state, at_estimate, model_size, options_);
+    }
     // Still: the estimate stays within still_radius_m of its mean since it
     // has been still (the filter's own jitter is a few millimetres a frame).
     const bool still = f.state.still_frames == 0 ||
@@ -530,6 +730,14 @@ std::vector<TrackId> TrackerPool::DropLost() {
     return true;
   });
   return lost;
+}
+
+void TrackerPool::SetCarriable(TrackId id, bool carriable) {
+  for (Filter& f : filters_) {
+    if (f.state.id != id) continue;
+    f.grip.carriable = carriable;
+    if (!carriable) f.grip.on = f.grip.armed = false;
+  }
 }
 
 bool TrackerPool::Drop(TrackId id) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <utility>
@@ -258,6 +259,75 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
   const TrackState s = pool.tracks()[0];
   EXPECT_NEAR(s.position.x(), 0.0f, kFollowTolerance);
   EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
+}
+
+// Issue 4, session 32: a fist closes over a still object and hides it
+// (but for its right edge, flush with the fist's), then carries it off at
+// 1.5 cm a frame, down and then to the left. The filter alone has nothing
+// to weigh and falls 3 cm or more behind; carried in the grip
+// (carry_in_grip, the Perceiver's filter) the object moves with the fist
+// within a centimetre. Once the fist lets go and moves on, the track stays
+// with the object and is no longer carried.
+TEST(TrackerPoolTest, CarriesAHeldObjectInTheFistThatLiftsIt) {
+  const Rgb8 skin{220, 170, 140};
+  struct Outcome {
+    bool carried = false;                        // in some frame of the carry
+    float carry_error = 0;                       // the largest, in the carry
+    float error = std::numeric_limits<float>::infinity();  // once let go
+    bool carried_at_end = true;
+  };
+  auto run = [&](bool carry) {
+    TrackerOptions options = TrackerOptions::Annealed();
+    options.carry_in_grip = carry;
+    TrackerPool pool(options);
+    Patch box{{0.0f, 0.0f}, 0.03f, 1.0f, kRed};
+    Patch fist{{-0.35f, 0.0f}, 0.04f, 0.97f, skin};  // off to the side
+    const Frame first = Render({box});
+    pool.Seed(first, PixelsAt(first, 1.0f));
+    std::uint64_t sequence = 0;
+    auto step = [&](const std::vector<Patch>& patches) {
+      Frame f = Render(patches);
+      f.sequence = ++sequence;
+      pool.Update(f);
+      return pool.size() == 1;
+    };
+    auto error = [&] {
+      return (pool.tracks()[0].position - Eigen::Vector3f(box.center.x(), box.center.y(), 1.0f)).norm();
+    };
+    Outcome out;
+    for (int i = 0; i < 12; ++i) step({box});
+    for (int i = 1; i <= 10; ++i) {  // the fist closes over it, its right edge at the object's
+      fist.center.x() = -0.35f + 0.034f * i;
+      step({box, fist});
+    }
+    for (int i = 0; i < 8; ++i) step({box, fist});
+    for (int i = 0; i < 12; ++i) {  // carried off, down and then to the left
+      const Eigen::Vector2f move = i < 6 ? Eigen::Vector2f(0.0f, 0.015f) : Eigen::Vector2f(-0.015f, 0.0f);
+      box.center += move;
+      fist.center += move;
+      if (!step({box, fist})) return out;
+      out.carried = out.carried || pool.tracks()[0].carried;
+      out.carry_error = std::max(out.carry_error, error());
+    }
+    for (int i = 0; i < 25; ++i) {  // the fist lets go and moves on
+      fist.center.x() -= 0.005f;
+      if (!step({box, fist})) return out;
+    }
+    EXPECT_TRUE(pool.DropLost().empty());
+    out.error = error();
+    out.carried_at_end = pool.tracks()[0].carried;
+    return out;
+  };
+  const Outcome with_grip = run(true);
+  EXPECT_TRUE(with_grip.carried);
+  EXPECT_LT(with_grip.carry_error, kFollowTolerance);
+  EXPECT_LT(with_grip.error, kFollowTolerance);
+  EXPECT_FALSE(with_grip.carried_at_end);
+  const Outcome alone = run(false);
+  EXPECT_FALSE(alone.carried);
+  EXPECT_GT(alone.carry_error, 3 * kFollowTolerance) << "the filter alone follows it: the test no longer shows the grip";
+  std::printf("carried: %.1f mm at most in the carry, %.1f mm once let go; the filter alone: %.1f and %.1f mm\n",
+              1000 * with_grip.carry_error, 1000 * with_grip.error, 1000 * alone.carry_error, 1000 * alone.error);
 }
 
 // Issue 4, 2026-12-24: a hand covers three quarters of an object or more,

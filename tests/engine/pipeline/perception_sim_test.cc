@@ -274,16 +274,15 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
 
-// KNOWN FAILING (issue 4), README.md, Known gaps; with the daemon's
-// classifier and filter: the knife the hand carries, 11 of 20 kept over
-// seeds 1-20 (2026-12-24; of seeds 1-3, slice seeds 1 and 2 are not kept).
-// Mostly covered by the fist while it is lifted, the knife's track turns
-// about the sliver that shows (the fingers on the handle contradict its
-// true pose: README, Known gaps, session 28), hides under the fist and is
-// dropped; once the knife stands upright in the lemon, it is not
-// split off the hand's cluster (the cutting board's footprint covers it) and,
-// split off, is read as a grater or the hand.
-TEST(PerceptionSimTest, DISABLED_KeepsTheKnifeInTheHand) {
+// The knife the hand carries keeps its track (issue 4, session 32). Mostly
+// covered by the fist while it is lifted, the knife shows 15-20% of itself,
+// and the wrong pose explains that sliver as well as the true one: slice
+// seeds 1 and 2 lost it under every draw of the filters until a held
+// object a fist closes over was carried in the grip
+// (TrackerOptions::carry_in_grip; README, Known gaps). Now seeds 1-3 keep
+// it under draws 1, 2 and 3 (`anchord evaluate tracking --actions slice
+// --tracker-seed N`: 4.9-10.7 mm median, 0 frames lost).
+TEST(PerceptionSimTest, KeepsTheKnifeInTheHand) {
   TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
 

@@ -33,6 +33,25 @@
 // seen where it lay, or another colour at its depth, is). That keeps a knife
 // that the hand covers from sliding onto the hand, and saves the filter its work.
 //
+// A held object that a fist grips can be carried (carry_in_grip): while the
+// track is held, an occluder in contact with much of a model that mostly
+// does not show is taken as a fist (the track is *armed*), and its centre
+// is followed by a mean shift over the points near it in its colour. The
+// carry starts once that centre has settled (the hand arriving drags
+// nothing) and then moves, or once the hold is contradicted at least 3
+// frames after arming (sooner, what touches the object is as likely the
+// object itself, lifted while still held). It starts from where the object
+// lay. While less than grip_pin_visible of it shows, each particle turns
+// the object about a pivot fixed in the fist (grip_pivot_depth_m behind its
+// visible centre), so the few points that show fix its turn, not its place;
+// with more showing the filter runs free and the pivot follows its
+// estimate. A carried object out of sight is occluded, not unsupported. The
+// carry ends when a pose it was carried through fits better than the
+// carried one for grip_release_frames frames, with half of it showing there
+// (the fist let go and moved on). Issue 4, session 32: the knife under the
+// fist shows 15-20% of itself while it is lifted, and the wrong pose
+// explains that sliver as well as the true one.
+//
 // Inputs:  organized Frames; Seed() with a cluster's pixel indices.
 // Outputs: tracks() with each track's position (model centroid), velocity,
 //          support and visibility; DropLost() removes tracks without support.
@@ -115,6 +134,26 @@ struct TrackerOptions {
   bool table_evidence = true;
   float table_min_height_m = 0.007f;
   float table_band_m = 0.005f;
+  // Carried in a grip (see above). The fist: the points within
+  // grip_radius_m of its centre whose chromaticity is within
+  // grip_colour_gate of the contact's, their mean iterated grip_iterations
+  // times a frame from its last centre (while carried, moved by its last
+  // step: a carried fist moves up to 3 cm a frame).
+  bool carry_in_grip = false;
+  float grip_contact_m = 0.06f;        // an occluder this near in front of a model point (beyond occlusion_margin_m) touches it
+  float grip_min_contact = 0.15f;      // armed: a held track with this fraction of its model touched
+  float grip_max_visible = 0.5f;       // and less than this fraction showing (a spoon in the hand mostly shows)
+  float grip_radius_m = 0.04f;
+  float grip_colour_gate = 0.06f;
+  int grip_iterations = 3;
+  float grip_settle_m = 0.0015f;       // the fist has settled after 3 frames of steps under this (the hand arriving)
+  float grip_start_m = 0.004f;         // the carry starts once the settled fist moved this far
+  float grip_pivot_depth_m = 0.02f;    // the pivot: this far behind the fist's visible centre, along the ray
+  float grip_pin_visible = 0.5f;       // below this fraction showing, the object turns about the pivot
+  float grip_rotation_ratio = 3.0f;    // with a rotation walk this many times wider
+  float grip_noise_m = 0.002f;         // and this translation noise about where the pivot puts it
+  float grip_release_visible = 0.5f;   // let go: a pose it was carried through fits better, with this fraction showing there,
+  int grip_release_frames = 2;         // this many frames in a row
   std::uint64_t seed = 1;               // with a track's id, seeds its random stream
   int threads = 2;                      // filters updated at once (the reference robot's cores); the result does not depend on it
 
@@ -129,7 +168,11 @@ struct TrackerOptions {
   /// on seeds 21-40). And it tells a dark colour from one 3 times
   /// brighter (issue 4, 2026-12-23, the same command: 61 of 80 kept against
   /// 59, knives 12 against 6; 59 against 51 on seeds 21-40, knives 11
-  /// against 4).
+  /// against 4). And it carries a held object in the fist that closes over
+  /// it (issue 4, session 32, the same command on seeds 1-40 under
+  /// `--tracker-seed` 1, 2 and 3: 379 of 480 kept against 378, 26% fewer
+  /// frames lost; the knives of slice seeds 1 and 2 kept under each draw,
+  /// where none kept them before).
   static TrackerOptions Annealed() {
     TrackerOptions o;
     o.particles = 100;
@@ -137,6 +180,7 @@ struct TrackerOptions {
     o.search_radius_px = 1;
     o.min_visible_fraction = 0.10f;
     o.max_brightness_ratio = 3.0f;
+    o.carry_in_grip = true;
     return o;
   }
 };
@@ -160,6 +204,7 @@ struct TrackState {
   std::uint64_t age_frames = 0;
   int still_frames = 0;     // in a row: frames the estimate stayed within still_radius_m of its mean (not counting held ones)
   bool held = false;        // this frame: still, and not contradicted where it was
+  bool carried = false;     // this frame: carried in a grip (TrackerOptions::carry_in_grip)
 };
 
 class TrackerPool {
@@ -194,6 +239,11 @@ class TrackerPool {
   /// occluded track has no evidence: after a while the object may as well
   /// have been carried away behind the occluder.)
   std::vector<TrackId> DropLost();
+
+  /// Whether a track may be carried in a grip (TrackerOptions::carry_in_grip;
+  /// every track may, until told otherwise): not the hand's own track, which
+  /// a fist would otherwise carry by itself. False ends a carry.
+  void SetCarriable(TrackId id, bool carriable);
 
   /// Removes one track; false if there was none.
   bool Drop(TrackId id);

@@ -106,9 +106,9 @@ struct TrackerPool::Filter {
   struct Grip {
     bool carriable = true;  // not the hand's own track (SetCarriable)
     bool armed = false;     // held, and a fist in contact: its centre is followed
-    int settled = 0;        // armed: frames in a row the fist stepped under grip_settle_m (it waits for 3)
-    int armed_frames = 0;   // frames since it was armed
-    bool on = false;        // carried
+    int settled_frames = 0;  // armed: frames in a row the fist stepped under grip_settle_m
+    int armed_frames = 0;    // frames since it was armed
+    bool carrying = false;
     int stay_frames = 0;    // carried: frames in a row `stay` fit better than the carried pose
     Pose stay;              // carried: where it would be had the fist let go
     Eigen::Vector3f centre = Eigen::Vector3f::Zero();   // the fist's visible centre
@@ -133,8 +133,14 @@ struct Score {
 
 constexpr float kTruncation = 9.0f;     // a point costs at most 3 sigma squared
 constexpr float kNeutralCost = 2.0f;    // an unknown point (out of view, no depth): no evidence either way
-constexpr int kFirstMeanShiftIterations = 5;  // finding the fist that arms a grip, from the contact's centroid
-constexpr int kSettledFrames = 3;             // TrackerOptions::grip_settle_m
+// The grip (TrackerOptions::carry_in_grip). The fist is first found from the
+// contact's centroid, further off than its centre moves in a frame: more
+// mean-shift iterations than grip_iterations.
+constexpr int kFirstMeanShiftIterations = 5;
+constexpr int kSettledFrames = 3;  // the fist has settled: this many steps in a row under grip_settle_m
+// A contradicted hold carries the object only this many frames after it
+// was armed: sooner, what touches it is as likely the object itself.
+constexpr int kArmedFramesToCarry = 3;
 
 // The table, when Update was given one. No model point goes into it: each
 // was learnt above the segmenter's height cut, so a pose that puts one
@@ -162,7 +168,8 @@ class Table {
 };
 
 // The frame as the likelihood reads it. For the search about a model point's
-// pixel (search_radius_px > 0), prepared once per Update: each pixel's
+// pixel (search_radius_px > 0) and the grip's mean shift (carry_in_grip),
+// prepared once per Update: each pixel's
 // chromaticity, and its point with the bare table taken out (NaN). The
 // pixel itself is read from the frame: one lookup a point does not pay for
 // a whole frame's preparation.
@@ -382,7 +389,7 @@ TrackerPool::TrackerPool(TrackerOptions options) : options_(options) {
   ANCHORING_THROW_UNLESS(options_.particles > 0 && options_.model_points > 0 && options_.annealing_layers > 0 &&
                              options_.search_radius_px >= 0 && options_.threads > 0 && options_.grip_iterations > 0,
                          options_.particles, options_.model_points, options_.annealing_layers,
-                         options_.search_radius_px, options_.threads);
+                         options_.search_radius_px, options_.threads, options_.grip_iterations);
 }
 
 TrackerPool::~TrackerPool() = default;
@@ -434,6 +441,12 @@ bool TrackerPool::Refresh(TrackId id, const Frame& frame, const std::vector<int>
       p.pivot = p.q.conjugate() * (pivot - shift);
     }
     f.state.orientation = Eigen::Quaternionf::Identity();
+    // The grip's poses are the old model's: a re-learnt track is neither
+    // armed nor carried.
+    const bool carriable = f.grip.carriable;
+    f.grip = Filter::Grip{};
+    f.grip.carriable = carriable;
+    f.state.carried = false;
     f.still_sum += f.state.still_frames * shift.cast<double>();
     f.state.position = centroid;
     f.state.rotation_rad = 0.0f;
@@ -474,7 +487,10 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     // filter is not run; the particles wait where they were.
     f.state.held = false;
     Filter::Grip& grip = f.grip;
-    if (grip.on) f.state.still_frames = 0;  // a carried object is not held
+    if (grip.carrying) {  // a carried object is not held
+      f.state.still_frames = 0;
+      f.still_sum.setZero();
+    }
     bool carry_starts = false;
     if (options_.hold_still && f.state.still_frames >= options_.still_frames_to_hold) {
       const Pose rest{(f.still_sum / f.state.still_frames).cast<float>(), previous.q};
@@ -495,7 +511,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
             grip.centre = grip.settled_at = MeanShift(centroid, seen, options_.grip_radius_m, grip.chroma,
                                                       options_.grip_colour_gate, kFirstMeanShiftIterations, &grip.chroma);
             grip.step.setZero();
-            grip.settled = 0;
+            grip.settled_frames = 0;
             grip.armed_frames = 0;
             grip.rest = rest;
           }
@@ -505,27 +521,26 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
                                   options_.grip_colour_gate, options_.grip_iterations, nullptr);
           grip.step = grip.centre - before;
           ++grip.armed_frames;
-          if (grip.settled < kSettledFrames) {  // the hand still arriving: it would drag the object
-            grip.settled = grip.step.norm() < options_.grip_settle_m ? grip.settled + 1 : 0;
+          if (2 * touched < options_.grip_min_contact * model_size) {
+            grip.armed = false;  // the fist left it
+          } else if (grip.settled_frames < kSettledFrames) {  // the hand still arriving: it would drag the object
+            grip.settled_frames = grip.step.norm() < options_.grip_settle_m ? grip.settled_frames + 1 : 0;
             grip.settled_at = grip.centre;
             grip.rest = rest;
           } else if ((grip.centre - grip.settled_at).norm() > options_.grip_start_m) {
             carry_starts = true;
-          } else if (2 * touched < options_.grip_min_contact * model_size) {
-            grip.armed = false;  // the fist left it
           }
         }
-        // Contradicted: the settled fist moved it; before the fist settled,
-        // what touches it is as likely the object itself, lifted (a spoon
-        // held a moment too long).
+        // Contradicted: the fist moved it. Just armed, what touches it is as
+        // likely the object itself, lifted (a spoon held a moment too long).
         if (grip.armed && contradicted) {
-          if (grip.armed_frames >= kSettledFrames) carry_starts = true;
+          if (grip.armed_frames >= kArmedFramesToCarry) carry_starts = true;
           else grip.armed = false;
         }
       }
       if (carry_starts) {
         // Carried from where it lay, about the pivot the fist holds it by.
-        grip.on = true;
+        grip.carrying = true;
         grip.armed = false;
         grip.stay_frames = 0;
         grip.stay = grip.rest;
@@ -551,8 +566,7 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       f.state.still_frames = 0;  // it moves: track it
       f.still_sum.setZero();
     }
-    f.state.carried = grip.on;
-    if (grip.on && !carry_starts) {  // the fist moves on
+    if (grip.carrying && !carry_starts) {  // the fist moves on
       const Eigen::Vector3f before = grip.centre;
       grip.centre = MeanShift(grip.centre + grip.step, seen, options_.grip_radius_m, grip.chroma,
                               options_.grip_colour_gate, options_.grip_iterations, nullptr);
@@ -562,9 +576,9 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     const float visible_fraction =
         static_cast<float>(at_prediction.visible) / std::max(1, model_size);
     // Pinned: carried while little of it shows; it turns about the pivot.
-    const bool pinned = grip.on && visible_fraction < options_.grip_pin_visible;
+    const bool pinned = grip.carrying && visible_fraction < options_.grip_pin_visible;
     const Eigen::Vector3f pivot = Pivot(grip.centre, options_);
-    if (visible_fraction < options_.min_visible_fraction && !grip.on) {
+    if (visible_fraction < options_.min_visible_fraction && !grip.carrying) {
       // Occluded: coast on the damped velocity, keep the particle cloud with it.
       f.state.position = predicted.t;
       f.state.orientation = predicted.q;
@@ -651,7 +665,8 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       f.particles.swap(resampled);
     }
     Score at_estimate = ScoreAt(f, Pose{f.state.position, f.state.orientation}, seen, options_, table);
-    if (grip.on) {
+    bool let_go = false;
+    if (grip.carrying) {
       // It shows: the pivot follows the estimate.
       if (!pinned)
         for (Pose& p : f.particles) p.pivot = p.q.conjugate() * (pivot - p.t);
@@ -668,15 +683,19 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
       }
       if (grip.stay_frames >= options_.grip_release_frames &&
           stay.visible >= options_.grip_release_visible * model_size) {
-        grip.on = false;
-        const Eigen::Vector3f back = grip.stay.t - f.state.position;
-        for (Pose& p : f.particles) p.t += back;
+        grip.carrying = false;
+        let_go = true;
+        for (Pose& p : f.particles) {  // the cloud's spread, about where it stays
+          p.t += grip.stay.t - f.state.position;
+          p.q = grip.stay.q;
+        }
         f.state.position = grip.stay.t;
         f.state.orientation = grip.stay.q;
         at_estimate = stay;
       }
     }
-    if (grip.on && at_estimate.visible < options_.min_visible_fraction * model_size) {
+    f.state.carried = grip.carrying;
+    if (grip.carrying && at_estimate.visible < options_.min_visible_fraction * model_size) {
       // Carried out of sight, in the fist: occluded, not unsupported.
       f.state.visible = static_cast<float>(at_estimate.visible) / std::max(1, model_size);
       ++f.state.occluded_frames;
@@ -695,6 +714,10 @@ void TrackerPool::Update(const Frame& frame, const Eigen::Vector4f& table_plane)
     f.still_sum += f.state.position.cast<double>();
     f.state.velocity = options_.velocity_damping * (f.state.position - previous.t);
     f.angular_velocity = options_.velocity_damping * LogRotation(f.state.orientation * previous.q.conjugate());
+    if (let_go) {  // it stays where the fist left it
+      f.state.velocity.setZero();
+      f.angular_velocity.setZero();
+    }
     f.state.rotation_rad = LogRotation(f.state.orientation).norm();
   };
   // The filters are independent (each draws from its own random stream and
@@ -736,7 +759,7 @@ void TrackerPool::SetCarriable(TrackId id, bool carriable) {
   for (Filter& f : filters_) {
     if (f.state.id != id) continue;
     f.grip.carriable = carriable;
-    if (!carriable) f.grip.on = f.grip.armed = false;
+    if (!carriable) f.grip.carrying = f.grip.armed = f.state.carried = false;
   }
 }
 

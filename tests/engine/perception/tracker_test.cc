@@ -261,7 +261,7 @@ TEST(TrackerPoolTest, HoldsAStillObjectUnderAHandUntilItMoves) {
   EXPECT_NEAR(s.position.y(), 0.10f, kFollowTolerance);
 }
 
-// Issue 4, session 32: a fist closes over a still object and hides it
+// Issue 4, 2026-12-25: a fist closes over a still object and hides it
 // (but for its right edge, flush with the fist's), then carries it off at
 // 1.5 cm a frame, down and then to the left. The filter alone has nothing
 // to weigh and falls 3 cm or more behind; carried in the grip

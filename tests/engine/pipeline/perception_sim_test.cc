@@ -274,7 +274,7 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
 
-// The knife the hand carries keeps its track (issue 4, session 32). Mostly
+// The knife the hand carries keeps its track (issue 4, 2026-12-25). Mostly
 // covered by the fist while it is lifted, the knife shows 15-20% of itself,
 // and the wrong pose explains that sliver as well as the true one: slice
 // seeds 1 and 2 lost it under every draw of the filters until a held

@@ -36,8 +36,9 @@
 // A held object that a fist grips can be carried (carry_in_grip): while the
 // track is held, an occluder in contact with much of a model that mostly
 // does not show is taken as a fist (the track is *armed*), and its centre
-// is followed by a mean shift over the points near it in its colour. The
-// carry starts once that centre has settled (the hand arriving drags
+// is followed by a mean shift over the points near it in its colour (it
+// is disarmed when the contact falls under half of that). The carry
+// starts once that centre has settled (the hand arriving drags
 // nothing) and then moves, or once the hold is contradicted at least 3
 // frames after arming (sooner, what touches the object is as likely the
 // object itself, lifted while still held). It starts from where the object
@@ -48,7 +49,8 @@
 // estimate. A carried object out of sight is occluded, not unsupported. The
 // carry ends when a pose it was carried through fits better than the
 // carried one for grip_release_frames frames, with half of it showing there
-// (the fist let go and moved on). Issue 4, session 32: the knife under the
+// (the fist let go and moved on); it stays there, at rest. Re-learning a
+// track's model ends its grip. Issue 4, 2026-12-25: the knife under the
 // fist shows 15-20% of itself while it is lifted, and the wrong pose
 // explains that sliver as well as the true one.
 //
@@ -136,7 +138,8 @@ struct TrackerOptions {
   float table_band_m = 0.005f;
   // Carried in a grip (see above). The fist: the points within
   // grip_radius_m of its centre whose chromaticity is within
-  // grip_colour_gate of the contact's, their mean iterated grip_iterations
+  // grip_colour_gate of the fist's colour (the contact's, refined by the
+  // first mean shift), their mean iterated grip_iterations
   // times a frame from its last centre (while carried, moved by its last
   // step: a carried fist moves up to 3 cm a frame).
   bool carry_in_grip = false;
@@ -169,7 +172,7 @@ struct TrackerOptions {
   /// brighter (issue 4, 2026-12-23, the same command: 61 of 80 kept against
   /// 59, knives 12 against 6; 59 against 51 on seeds 21-40, knives 11
   /// against 4). And it carries a held object in the fist that closes over
-  /// it (issue 4, session 32, the same command on seeds 1-40 under
+  /// it (issue 4, 2026-12-25, the same command on seeds 1-40 under
   /// `--tracker-seed` 1, 2 and 3: 379 of 480 kept against 378, 26% fewer
   /// frames lost; the knives of slice seeds 1 and 2 kept under each draw,
   /// where none kept them before).
@@ -282,7 +285,7 @@ class TrackerPool {
   std::optional<std::uint64_t> updated_sequence_;  // of the frame last given to Update (CostAt's)
   bool prepared_ = false;                          // and whether it prepared the arrays below for it
   std::vector<Filter> filters_;
-  // For search_radius_px > 0, prepared by Update: the frame's chromaticity
+  // For search_radius_px > 0 or carry_in_grip, prepared by Update: the frame's chromaticity
   // and brightness per pixel, and its points with NaN on the bare table.
   std::vector<Eigen::Vector2f> chroma_;
   std::vector<float> brightness_;

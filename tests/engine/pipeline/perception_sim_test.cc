@@ -281,7 +281,7 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
 // object a fist closes over was carried in the grip
 // (TrackerOptions::carry_in_grip; README, Known gaps). Now seeds 1-3 keep
 // it under draws 1, 2 and 3 (`anchord evaluate tracking --actions slice
-// --tracker-seed N`: 4.9-10.7 mm median, 0 frames lost).
+// --tracker-seed N`: 5.4-10.7 mm median, 0 frames lost).
 TEST(PerceptionSimTest, KeepsTheKnifeInTheHand) {
   TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

@@ -173,9 +173,9 @@ struct TrackerOptions {
   /// 59, knives 12 against 6; 59 against 51 on seeds 21-40, knives 11
   /// against 4). And it carries a held object in the fist that closes over
   /// it (issue 4, 2026-12-25, the same command on seeds 1-40 under
-  /// `--tracker-seed` 1, 2 and 3: 379 of 480 kept against 378, 26% fewer
-  /// frames lost; the knives of slice seeds 1 and 2 kept under each draw,
-  /// where none kept them before).
+  /// `--tracker-seed` 1 and 2: 252 of 320 kept against 253, knives 46
+  /// against 43, 23% fewer frames lost; the knives of slice seeds 1 and 2
+  /// kept under draws 1-3, where none kept them before).
   static TrackerOptions Annealed() {
     TrackerOptions o;
     o.particles = 100;

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <system_error>
 #include <thread>
 
@@ -30,6 +31,18 @@ float Uniform(std::uint64_t& state) { return (NextRandom(state) >> 40) * (1.0f /
 float Gaussian(std::uint64_t& state) {
   const float u1 = std::max(Uniform(state), 1e-7f), u2 = Uniform(state);
   return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
+}
+
+// The pixel (v * width + u) a camera-frame point projects to; none when it
+// is not in front of the camera (5 cm) or falls outside the image.
+std::optional<std::size_t> PixelOf(const Frame& frame, const Eigen::Vector3f& p) {
+  if (!(p.z() > 0.05f)) return std::nullopt;
+  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
+  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
+  const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+  const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+  if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) return std::nullopt;
+  return static_cast<std::size_t>(v) * frame.width + u;
 }
 
 Eigen::Vector2f Chroma(const Rgb8& c) {
@@ -220,21 +233,16 @@ Eigen::Vector3f MeanShift(Eigen::Vector3f c, const Observed& seen, float radius,
 // count, and (when any) their centroid and mean chromaticity.
 int Contact(const TrackerPool::Filter& f, const Pose& pose, const Observed& seen, const TrackerOptions& o,
             Eigen::Vector3f* centroid, Eigen::Vector2f* chroma) {
-  const Frame& frame = seen.frame;
   const Eigen::Matrix3f rotation = pose.q.toRotationMatrix();
-  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
-  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Vector2d chroma_sum = Eigen::Vector2d::Zero();
   int n = 0;
   for (const Eigen::Vector3f& offset : f.model) {
     const Eigen::Vector3f p = pose.t + rotation * offset;
-    if (!(p.z() > 0.05f)) continue;
-    const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
-    const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
-    if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
-    const std::size_t q = static_cast<std::size_t>(v) * frame.width + u;
-    const Eigen::Vector3f& obs = frame.points[q];
+    const std::optional<std::size_t> pixel = PixelOf(seen.frame, p);
+    if (!pixel) continue;
+    const std::size_t q = *pixel;
+    const Eigen::Vector3f& obs = seen.frame.points[q];
     if (std::isfinite(obs.z()) && obs.z() < p.z() - o.occlusion_margin_m && obs.z() > p.z() - o.grip_contact_m) {
       sum += obs.cast<double>();
       chroma_sum += seen.chroma[q].cast<double>();
@@ -771,8 +779,6 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   std::vector<int> pixels;
   const auto it = FindFilter(filters_, id);
   if (it == filters_.end() || !frame.organized()) return pixels;
-  const float fx = static_cast<float>(frame.intrinsics.fx), fy = static_cast<float>(frame.intrinsics.fy);
-  const float cx = static_cast<float>(frame.intrinsics.cx), cy = static_cast<float>(frame.intrinsics.cy);
   const float max_d2 = options_.footprint_distance_m * options_.footprint_distance_m;
   const float max_c2 = 4.0f * options_.color_sigma * options_.color_sigma;
   const Table table(table_plane_, options_);
@@ -781,11 +787,9 @@ std::vector<int> TrackerPool::Footprint(TrackId id, const Frame& frame) const {
   const Eigen::Matrix3f rotation = it->state.orientation.toRotationMatrix();
   for (const Eigen::Vector3f& offset : it->model) {
     const Eigen::Vector3f p = it->state.position + rotation * offset;
-    if (!(p.z() > 0.05f)) continue;
-    const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
-    const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
-    if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
-    const int pixel = v * frame.width + u;
+    const std::optional<std::size_t> projected = PixelOf(frame, p);
+    if (!projected) continue;
+    const int pixel = static_cast<int>(*projected);
     const std::size_t i = static_cast<std::size_t>(&offset - it->model.data());
     const Eigen::Vector3f& obs = frame.points[pixel];
     if (std::isfinite(obs.z()) && (obs - p).squaredNorm() <= max_d2 &&

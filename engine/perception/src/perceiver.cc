@@ -27,6 +27,29 @@ bool MayBeSeenAgain(const std::string& top, bool classified, const std::string& 
   return (!top.empty() || !classified) && top != occluder;
 }
 
+// The pixels of `cluster` that another track's footprint covers (each
+// footprint pixel dilated by its track's radius, as SplitUnexplained does)
+// and track t's own does not.
+int ExplainedByOthers(const Segmentation& seg, const std::vector<int>& cluster, std::size_t t,
+                      const std::vector<std::vector<int>>& footprints, const std::vector<int>& radii) {
+  const int w = seg.width, h = seg.height;
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * h, 0);  // 1: t's, 2: another's
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::size_t u = 0; u < footprints.size(); ++u) {
+      if ((u == t) != (pass == 0)) continue;
+      const int r = radii[u];
+      for (int pixel : footprints[u]) {
+        const int u0 = pixel % w, v0 = pixel / w;
+        for (int v = std::max(0, v0 - r); v <= std::min(h - 1, v0 + r); ++v)
+          for (int x = std::max(0, u0 - r); x <= std::min(w - 1, u0 + r); ++x) {
+            std::uint8_t& m = mask[static_cast<std::size_t>(v) * w + x];
+            if (m == 0 && (x - u0) * (x - u0) + (v - v0) * (v - v0) <= r * r) m = pass == 0 ? 1 : 2;
+          }
+      }
+    }
+  return static_cast<int>(std::count_if(cluster.begin(), cluster.end(), [&](int p) { return mask[p] == 2; }));
+}
+
 // Sorts the clusters largest first (pixels ascending) and rewrites the labels.
 void Relabel(Segmentation& seg) {
   for (std::vector<int>& c : seg.clusters) std::sort(c.begin(), c.end());
@@ -332,6 +355,13 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       for (std::size_t j = i + 1; j < seg.clusters.size(); ++j) {
         if (part_categories[j].empty() || part_categories[j].front().category != part_categories[i].front().category)
           continue;
+        // Not a part split off the hand's cluster with a tracked one: that
+        // part is as likely more of the arm, read as the tracked object
+        // (issue 4, 2026-12-25: stir seed 3's spoon, under the filters' draw
+        // 2, re-learnt from its cluster joined with such a part as the hand
+        // arrived, 1,549 of the whole's 2,111 pixels the hand's, and left the
+        // spoon for the remaining 338 frames).
+        if ((off_hand[i] && owner[j] >= 0) || (off_hand[j] && owner[i] >= 0)) continue;
         if (owner[i] >= 0 && owner[i] == owner[j]) continue;
         if (ClusterGap(frame, seg.clusters[i], seg.clusters[j]) > options_.part_gap_m) continue;
         std::vector<int> whole;
@@ -520,6 +550,16 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       const std::size_t n = seg.clusters[own[t]].size();
       const bool whole = !shares[t] && n >= options_.refresh_size_ratio_min * m.model_pixels &&
                          n <= options_.refresh_size_ratio_max * m.model_pixels;
+      // Re-learnt only from the object alone: not from a cluster that holds
+      // a part of another track's object too, which that track does not
+      // claim (issue 4, 2026-12-25: under the filters' draws 2 and 3, stir
+      // seed 1's spoon re-learnt from a cluster that was 57% and 58% the
+      // fist, 34% of it on the hand's footprint, and drifted 13-14 mm off
+      // the spoon). Measured only when a re-learning is due.
+      const auto alone = [&] {
+        return ExplainedByOthers(seg, seg.clusters[own[t]], t, footprints, radii) <=
+               options_.refresh_foreign_max * static_cast<float>(n);
+      };
       // Re-classified, a track does not cross between the hand and an
       // object: the hand's cluster classified as an object is the hand
       // holding it, and an object's classified as the hand is the object in
@@ -538,7 +578,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       // spoon cut in two) as the whole. Nor a carried one: its cluster is
       // as likely the fist with it.
       if (++m.frames_since_refresh >= static_cast<std::uint64_t>(options_.refresh_every_frames) && whole &&
-          !s.held && !s.carried) {
+          !s.held && !s.carried && alone()) {
         pool_.Refresh(s.id, frame, seg.clusters[own[t]]);
         m.model_pixels = n;
         m.frames_since_refresh = 0;

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iostream>
+#include <optional>
 #include <vector>
 
 #include "synthetic_table.h"
@@ -106,6 +109,92 @@ TEST(PerceiverTest, ANewSceneDropsTheTracksOfTheLastOne) {
     EXPECT_NE(p.track, std::optional<TrackId>(stick_track)) << "frame " << i;
     EXPECT_LT((p.position - centroid).norm(), 0.01f) << "frame " << i << ": the board's own centroid";
     for (const TrackState& s : perceiver.tracks()) EXPECT_NE(s.id, stick_track) << "frame " << i;
+  }
+}
+
+// A track re-learns its model from its own cluster only when that cluster is
+// its object alone (issue 4, 2026-12-25). In the stir scenes the fist merged
+// into the spoon's cluster while the rest of the arm lay in a cluster of its
+// own: the hand's track did not claim the spoon's cluster, the spoon's track
+// re-learnt from spoon and fist, and drifted off the spoon. Here a box slides
+// along the end of a bar (the fist) that is cut off from the rest of the bar
+// (the arm): the bar's track, learnt on the whole bar, explains that end, so
+// the box's track does not re-learn from box and end, and stays on the box.
+// With the rule off (refresh_foreign_max 1) it does, and its estimate moves
+// towards the end: both halves are asserted, so that the scene still shows
+// what the rule prevents.
+TEST(PerceiverTest, DoesNotReLearnATrackFromAClusterThatHoldsAnotherTracksObject) {
+  constexpr float kBox = 0.045f, kSpeed = 0.004f, kEndLeft = 0.05f;
+  constexpr int kJointFrames = 3, kFrames = 40;
+  // The bar, left to right: its end, a joint (gone after kJointFrames, which
+  // cuts the end off) and the rest; the box's right face against the end's
+  // left, sliding towards the camera from 2 cm behind the bar (fast enough
+  // not to be held still). The bar stands still: its track is held, and
+  // keeps the model learnt with the end. (An arm's track that re-learnt from
+  // the rest alone would no longer explain the end; README, Known gaps.)
+  const auto box_y = [&](int k) { return 0.8f + 0.02f + kBox / 2 + 0.02f - kSpeed * static_cast<float>(k); };
+  const auto in_contact = [&](int k) { return std::abs(box_y(k) - 0.8f) < 0.02f + kBox / 2; };
+  const auto scene_at = [&](int k) {
+    SyntheticTable scene;
+    SyntheticBox box, end, joint, rest;
+    const float y = box_y(k);
+    box.center = Eigen::Vector2f(kEndLeft - kBox / 2, y);
+    box.size = Eigen::Vector3f(kBox, kBox, kBox);
+    for (SyntheticBox* b : {&end, &joint, &rest}) b->colour = Rgb8{210, 160, 130};
+    end.size = joint.size = Eigen::Vector3f(0.02f, 0.04f, 0.05f);
+    rest.size = Eigen::Vector3f(0.2f, 0.04f, 0.05f);
+    end.center = Eigen::Vector2f(kEndLeft + 0.01f, 0.8f);
+    joint.center = Eigen::Vector2f(kEndLeft + 0.03f, 0.8f);
+    rest.center = Eigen::Vector2f(kEndLeft + 0.14f, 0.8f);
+    scene.boxes = {box, end, rest};
+    if (k < kJointFrames) scene.boxes.push_back(joint);
+    return scene;
+  };
+  for (const float foreign_max : {PerceiverOptions{}.refresh_foreign_max, 1.0f}) {
+    PerceiverOptions options;
+    options.refresh_foreign_max = foreign_max;
+    Perceiver perceiver(options, nullptr);
+    std::optional<TrackId> box_track;
+    std::uint64_t generation = 0;
+    int relearnt_in_contact = 0, contact_frames = 0;
+    float worst = 0;
+    for (int k = 0; k < kFrames; ++k) {
+      contact_frames += in_contact(k);
+      std::vector<int> labels;
+      Frame frame = scene_at(k).Render(&labels);
+      frame.sequence = static_cast<std::uint64_t>(k);
+      ASSERT_TRUE(perceiver.Perceive(frame).ok());
+      const std::vector<int> box_pixels = testing::PixelsOf(labels, 1);
+      Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+      for (int p : box_pixels) centroid += frame.points[p];
+      centroid /= static_cast<float>(box_pixels.size());
+      const std::vector<TrackState> tracks = perceiver.tracks();
+      if (!box_track) {
+        for (const TrackState& s : tracks)
+          if ((s.position - centroid).norm() < 0.01f) box_track = s.id, generation = s.model_generation;
+        ASSERT_TRUE(box_track) << "frame " << k << ": no track on the box";
+        continue;
+      }
+      const auto it = std::find_if(tracks.begin(), tracks.end(), [&](const TrackState& s) { return s.id == *box_track; });
+      ASSERT_NE(it, tracks.end()) << "frame " << k << ": the box's track ended";
+      if (it->model_generation != generation) {
+        generation = it->model_generation;
+        std::cout << "refresh_foreign_max " << foreign_max << ", frame " << k << ": re-learnt"
+                  << (in_contact(k) ? ", the box against the bar's end\n" : "\n");
+        relearnt_in_contact += in_contact(k);
+      }
+      if (in_contact(k)) worst = std::max(worst, (it->position - centroid).norm());
+    }
+    ASSERT_GT(contact_frames, options.refresh_every_frames) << "the box is not against the end long enough";
+    std::cout << "refresh_foreign_max " << foreign_max << ": against the end, the box's track at most " << worst * 1000
+              << " mm off its centroid\n";
+    if (foreign_max == PerceiverOptions{}.refresh_foreign_max) {
+      EXPECT_EQ(relearnt_in_contact, 0);
+      EXPECT_LT(worst, 0.008f);
+    } else {
+      EXPECT_GT(relearnt_in_contact, 0);
+      EXPECT_GT(worst, 0.01f);
+    }
   }
 }
 

@@ -149,19 +149,23 @@ std::shared_ptr<const perception::Classifier> BuiltinClassifier(int scenarios) {
 
 // Runs `scenario` on `seeds` and checks each object of interest whose
 // category is in `kept` (each on its own: a well-tracked bowl must not hide a
-// lost spoon); the others are only required to have been tracked.
+// lost spoon); the others are only required to have been tracked. The
+// filters draw with `tracker_seed` (TrackerOptions::seed; 1, the default, is
+// the daemon's): a track kept under one draw only is kept by luck.
 void TrackThrough(const std::string& scenario, const std::vector<std::uint64_t>& seeds,
-                  const std::set<std::string>& kept, int classifier_scenarios) {
+                  const std::set<std::string>& kept, int classifier_scenarios, std::uint64_t tracker_seed = 1) {
   pipeline::TrackingEvaluationOptions options;
   options.scenario = scenario;
   options.classifier = BuiltinClassifier(classifier_scenarios);
+  options.perceiver.tracker.seed = tracker_seed;
   ASSERT_NE(options.classifier, nullptr);
   for (std::uint64_t seed : seeds) {
     options.seed = seed;
     Result<pipeline::TrackingEvaluation> evaluation = pipeline::EvaluateTracking(options);
     ASSERT_TRUE(evaluation.ok()) << evaluation.status();
     for (const pipeline::TrackedObject& o : evaluation->objects) {
-      const std::string name = scenario + " seed " + std::to_string(seed) + ", " + o.category;
+      const std::string name = scenario + " seed " + std::to_string(seed) + " (filters' draw " +
+                               std::to_string(tracker_seed) + "), " + o.category;
       ASSERT_TRUE(o.tracked) << name << " was never tracked";
       ASSERT_GT(o.scored_frames, 0) << name;
       std::cout << name << ": " << o.frames << " frames, median track error " << o.median_error_m * 1000
@@ -267,11 +271,20 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
 // cluster could no longer take the spoon's track while that track was on the
 // spoon in contact (PerceiverOptions::contact_visible): the classifier read
 // parts of the arm as the spoon, and the track left it for 193 frames.
-// It passes with the filters' default draws (TrackerOptions::seed 1) but not
-// robustly: with seeds 2 and 3 stir seeds 1 and 3 lose the spoon (session
-// 30, `anchord evaluate tracking --tracker-seed N`; README, Known gaps).
+// Under the filters' draws 2 and 3 (below), stir seeds 1 and 3 lost the
+// spoon until its track re-learnt its model from no cluster that another
+// track's footprint also covers (PerceiverOptions::refresh_foreign_max: the
+// fist merged into the spoon's cluster), nor from its cluster joined with a
+// part split off the hand's, and a track on its object in contact showed 40%
+// of its model, not 50% (issue 4, 2026-12-25; README, Known gaps).
 TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
+}
+TEST(PerceptionSimTest, KeepsTheSpoonInTheHandUnderTheFiltersDraw2) {
+  TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios, 2);
+}
+TEST(PerceptionSimTest, KeepsTheSpoonInTheHandUnderTheFiltersDraw3) {
+  TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios, 3);
 }
 
 // The knife the hand carries keeps its track (issue 4, 2026-12-25). Mostly
@@ -284,6 +297,12 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
 // --tracker-seed N`: 5.4-10.7 mm median, 0 frames lost).
 TEST(PerceptionSimTest, KeepsTheKnifeInTheHand) {
   TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
+}
+TEST(PerceptionSimTest, KeepsTheKnifeInTheHandUnderTheFiltersDraw2) {
+  TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios, 2);
+}
+TEST(PerceptionSimTest, KeepsTheKnifeInTheHandUnderTheFiltersDraw3) {
+  TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios, 3);
 }
 
 }  // namespace

@@ -41,8 +41,11 @@
 //    hand seeds its track once it leaves the hand's cluster);
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
-//    still close to the model's (not the object plus a grasping hand) and
-//    the track is not held (a still object's cluster may be a part of it);
+//    still close to the model's (not the object plus a grasping hand), at
+//    most refresh_foreign_max of it lies on another track's footprint (the
+//    hand's fist merged into the spoon's cluster, its own cluster a part of
+//    the spoon), and the track is not held (a still object's cluster may be
+//    a part of it);
 //  - tracks in a cluster that several claim (objects in contact) keep their
 //    filter's position and their last box and categories.
 #ifndef ANCHORING_PERCEPTION_PERCEIVER_H_
@@ -69,6 +72,7 @@ struct PerceiverOptions {
   int refresh_every_frames = 15;        // re-learn a track's model from its own (unmerged) cluster ...
   float refresh_size_ratio_min = 0.6f;  // ... when that cluster is between these times the size of the
   float refresh_size_ratio_max = 1.6f;  // one the model was learned from (not an object grasped by the hand)
+  float refresh_foreign_max = 0.1f;     // ... and at most this fraction of it lies on another track's footprint
   int min_claim_points = 5;             // a track explains a cluster when this many of its footprint's points,
   float min_claim_fraction = 0.15f;     // and this fraction of them, fall in it
   int min_unexplained_pixels = 600;     // a connected part of a tracked cluster that no track explains is a new object ...
@@ -77,13 +81,16 @@ struct PerceiverOptions {
   bool hand_parts_seed = false;         // true: a part split off the hand's cluster may seed a new track
   int reclassify_every_frames = 5;
   float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near,
-  float contact_visible = 0.5f;         // but not from a part of the hand's cluster while it shares a cluster and shows
-  float contact_support = 0.8f;         // this much of its model, this much of that matching (on its object, in contact)
+  float contact_visible = 0.4f;         // but not from a part of the hand's cluster while it shares a cluster and shows
+  float contact_support = 0.8f;         // this much of its model, this much of that matching (on its object, in contact;
+                                        // 0.4, not 0.5, since 2026-12-25: stir seed 3's spoon, under the filters' draw
+                                        // 3, showed 49% and was taken by a part that was all arm)
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
   int max_unclaimed_frames = 10;        // a visible track in no cluster, its footprint not above the table, for
                                         // longer is dropped (it left its object for the table or background)
   bool join_parts = true;               // two same-category clusters this near, whose union the classifier calls
-  float part_gap_m = 0.12f;             // that category at least as confidently, are one object (and one track)
+  float part_gap_m = 0.12f;             // that category at least as confidently, are one object (and one track);
+                                        // but not a part split off the hand's cluster and a tracked one
 };
 
 /// Milliseconds of the last frame's stages.

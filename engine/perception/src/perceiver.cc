@@ -27,26 +27,29 @@ bool MayBeSeenAgain(const std::string& top, bool classified, const std::string& 
   return (!top.empty() || !classified) && top != occluder;
 }
 
+// Marks `value` on the pixels of `mask` (w x h) within r of any of `pixels`
+// that are still unmarked (0).
+void MarkDiscs(std::vector<std::uint8_t>& mask, int w, int h, const std::vector<int>& pixels, int r,
+               std::uint8_t value) {
+  for (int pixel : pixels) {
+    const int u0 = pixel % w, v0 = pixel / w;
+    for (int v = std::max(0, v0 - r); v <= std::min(h - 1, v0 + r); ++v)
+      for (int u = std::max(0, u0 - r); u <= std::min(w - 1, u0 + r); ++u) {
+        std::uint8_t& m = mask[static_cast<std::size_t>(v) * w + u];
+        if (m == 0 && (u - u0) * (u - u0) + (v - v0) * (v - v0) <= r * r) m = value;
+      }
+  }
+}
+
 // The pixels of `cluster` that another track's footprint covers (each
 // footprint pixel dilated by its track's radius, as SplitUnexplained does)
 // and track t's own does not.
 int ExplainedByOthers(const Segmentation& seg, const std::vector<int>& cluster, std::size_t t,
                       const std::vector<std::vector<int>>& footprints, const std::vector<int>& radii) {
-  const int w = seg.width, h = seg.height;
-  std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * h, 0);  // 1: t's, 2: another's
-  for (int pass = 0; pass < 2; ++pass)
-    for (std::size_t u = 0; u < footprints.size(); ++u) {
-      if ((u == t) != (pass == 0)) continue;
-      const int r = radii[u];
-      for (int pixel : footprints[u]) {
-        const int u0 = pixel % w, v0 = pixel / w;
-        for (int v = std::max(0, v0 - r); v <= std::min(h - 1, v0 + r); ++v)
-          for (int x = std::max(0, u0 - r); x <= std::min(w - 1, u0 + r); ++x) {
-            std::uint8_t& m = mask[static_cast<std::size_t>(v) * w + x];
-            if (m == 0 && (x - u0) * (x - u0) + (v - v0) * (v - v0) <= r * r) m = pass == 0 ? 1 : 2;
-          }
-      }
-    }
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(seg.width) * seg.height, 0);  // 1: t's, 2: another's
+  MarkDiscs(mask, seg.width, seg.height, footprints[t], radii[t], 1);
+  for (std::size_t u = 0; u < footprints.size(); ++u)
+    if (u != t) MarkDiscs(mask, seg.width, seg.height, footprints[u], radii[u], 2);
   return static_cast<int>(std::count_if(cluster.begin(), cluster.end(), [&](int p) { return mask[p] == 2; }));
 }
 
@@ -139,15 +142,7 @@ std::vector<bool> SplitUnexplained(Segmentation& seg, const std::vector<std::vec
   std::vector<bool> off_deformable(seg.clusters.size(), false);
   if (std::none_of(claimed.begin(), claimed.end(), [](bool b) { return b; })) return off_deformable;
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * h, 0);  // 1 explained, 2 unexplained part, 3 visited
-  for (std::size_t t = 0; t < footprints.size(); ++t) {
-    const int r = radii[t];
-    for (int pixel : footprints[t]) {
-      const int u0 = pixel % w, v0 = pixel / w;
-      for (int v = std::max(0, v0 - r); v <= std::min(h - 1, v0 + r); ++v)
-        for (int u = std::max(0, u0 - r); u <= std::min(w - 1, u0 + r); ++u)
-          if ((u - u0) * (u - u0) + (v - v0) * (v - v0) <= r * r) mask[static_cast<std::size_t>(v) * w + u] = 1;
-    }
-  }
+  for (std::size_t t = 0; t < footprints.size(); ++t) MarkDiscs(mask, w, h, footprints[t], radii[t], 1);
   bool any = false;
   std::vector<int> stack, part;
   const std::size_t n = seg.clusters.size();

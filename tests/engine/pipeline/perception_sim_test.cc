@@ -272,11 +272,12 @@ TEST(PerceptionSimTest, TracksDoNotCrossBetweenTheHandAndAnObject) {
 // spoon in contact (PerceiverOptions::contact_visible): the classifier read
 // parts of the arm as the spoon, and the track left it for 193 frames.
 // Under the filters' draws 2 and 3 (below), stir seeds 1 and 3 lost the
-// spoon until its track re-learnt its model from no cluster that another
-// track's footprint also covers (PerceiverOptions::refresh_foreign_max: the
-// fist merged into the spoon's cluster), nor from its cluster joined with a
-// part split off the hand's, and a track on its object in contact showed 40%
-// of its model, not 50% (issue 4, 2026-12-25; README, Known gaps).
+// spoon until its track no longer re-learnt from a cluster that another
+// track's footprint covers more than a tenth of (refresh_foreign_max:
+// the fist merged into the spoon's cluster), nor from its cluster joined
+// with a part split off the hand's, and a track on its object in contact
+// needed to show 40% of its model, not 50%, to keep it from parts of the arm
+// (contact_visible; issue 4, 2026-12-25; README, Known gaps).
 TEST(PerceptionSimTest, KeepsTheSpoonInTheHand) {
   TrackThrough("stir", kContactSeeds, {"wooden_spoon"}, pipeline::ClassifierDataOptions{}.scenarios);
 }
@@ -293,8 +294,9 @@ TEST(PerceptionSimTest, KeepsTheSpoonInTheHandUnderTheFiltersDraw3) {
 // seeds 1 and 2 lost it under every draw of the filters until a held
 // object a fist closes over was carried in the grip
 // (TrackerOptions::carry_in_grip; README, Known gaps). Now seeds 1-3 keep
-// it under draws 1, 2 and 3 (`anchord evaluate tracking --actions slice
-// --tracker-seed N`: 5.4-10.7 mm median, 0 frames lost).
+// it under draws 1, 2 and 3 (this test and the two below; `anchord evaluate
+// tracking --actions slice --tracker-seed N`: 5.4-10.7 mm median, 0 frames
+// lost).
 TEST(PerceptionSimTest, KeepsTheKnifeInTheHand) {
   TrackThrough("slice", kContactSeeds, {"knife"}, pipeline::ClassifierDataOptions{}.scenarios);
 }

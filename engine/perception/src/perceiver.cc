@@ -308,16 +308,20 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
   std::vector<std::vector<int>> footprints(tracks.size());
   std::vector<int> radii(tracks.size());
   std::vector<bool> deformable(tracks.size());
+  // A footprint pixel's radius: about the spacing of the model's points on
+  // the image (the model holds model_points of the model_pixels pixels it
+  // was learned from).
+  const auto radius = [&](std::size_t t) {
+    const double spacing = std::sqrt(static_cast<double>(memory_[tracks[t].id.value()].model_pixels) /
+                                     std::max(1, options_.tracker.model_points));
+    return std::clamp(static_cast<int>(std::ceil(1.5 * spacing)), 4, 16);
+  };
   for (std::size_t t = 0; t < tracks.size(); ++t) {
     footprints[t] = pool_.Footprint(tracks[t].id, frame);
     const std::vector<CategoryScore>& categories = memory_[tracks[t].id.value()].categories;
     deformable[t] = !categories.empty() && categories.front().category == options_.occluder_category;
     pool_.SetCarriable(tracks[t].id, !deformable[t]);  // a fist does not carry the hand
-    // About the spacing of the model's points on the image: the model holds
-    // model_points of the model_pixels pixels it was learned from.
-    const double spacing = std::sqrt(static_cast<double>(memory_[tracks[t].id.value()].model_pixels) /
-                                     std::max(1, options_.tracker.model_points));
-    radii[t] = std::clamp(static_cast<int>(std::ceil(1.5 * spacing)), 4, 16);
+    radii[t] = radius(t);
   }
   auto claims = [&] { return Claims(seg, footprints, options_.min_claim_points, options_.min_claim_fraction); };
   MergeExclusiveClaims(seg, claims());
@@ -382,6 +386,7 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
         if (gone >= 0) absorbed[gone] = true;
         seg.clusters[i] = std::move(whole);
         seg.clusters[j].clear();
+        off_hand[i] = off_hand[i] || off_hand[j];  // the whole holds a part of the hand's cluster
         part_categories[i] = std::move(whole_categories);
         part_categories[j].clear();
         owner[i] = keep;
@@ -416,8 +421,12 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       }
       Relabel(seg);
       for (std::size_t t = 0; t < tracks.size(); ++t)
-        if (!absorbed[t]) footprints[t] = pool_.Footprint(tracks[t].id, frame);
-        else footprints[t].clear();
+        if (!absorbed[t]) {
+          footprints[t] = pool_.Footprint(tracks[t].id, frame);
+          radii[t] = radius(t);
+        } else {
+          footprints[t].clear();
+        }
       claimed = claims();
       describe();
     }
@@ -550,7 +559,10 @@ Result<PerceptSet> Perceiver::Perceive(const Frame& frame) {
       // claim (issue 4, 2026-12-25: under the filters' draws 2 and 3, stir
       // seed 1's spoon re-learnt from a cluster that was 57% and 58% the
       // fist, 34% of it on the hand's footprint, and drifted 13-14 mm off
-      // the spoon). Measured only when a re-learning is due.
+      // the spoon). Measured only when a re-learning is due, on the
+      // footprints as they were before this frame's re-learnings (a track
+      // seen again above keeps its old one here, which errs towards
+      // refusing); a refused re-learning is tried again the next frame.
       const auto alone = [&] {
         return ExplainedByOthers(seg, seg.clusters[own[t]], t, footprints, radii) <=
                options_.refresh_foreign_max * static_cast<float>(n);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <optional>
 #include <vector>
@@ -150,9 +151,10 @@ TEST(PerceiverTest, DoesNotReLearnATrackFromAClusterThatHoldsAnotherTracksObject
     if (k < kJointFrames) scene.boxes.push_back(joint);
     return scene;
   };
-  for (const float foreign_max : {PerceiverOptions{}.refresh_foreign_max, 1.0f}) {
+  for (const bool rule : {true, false}) {
     PerceiverOptions options;
-    options.refresh_foreign_max = foreign_max;
+    if (!rule) options.refresh_foreign_max = 1.0f;
+    const float foreign_max = options.refresh_foreign_max;
     Perceiver perceiver(options, nullptr);
     std::optional<TrackId> box_track;
     std::uint64_t generation = 0;
@@ -165,6 +167,7 @@ TEST(PerceiverTest, DoesNotReLearnATrackFromAClusterThatHoldsAnotherTracksObject
       frame.sequence = static_cast<std::uint64_t>(k);
       ASSERT_TRUE(perceiver.Perceive(frame).ok());
       const std::vector<int> box_pixels = testing::PixelsOf(labels, 1);
+      ASSERT_FALSE(box_pixels.empty()) << "frame " << k;
       Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
       for (int p : box_pixels) centroid += frame.points[p];
       centroid /= static_cast<float>(box_pixels.size());
@@ -188,7 +191,7 @@ TEST(PerceiverTest, DoesNotReLearnATrackFromAClusterThatHoldsAnotherTracksObject
     ASSERT_GT(contact_frames, options.refresh_every_frames) << "the box is not against the end long enough";
     std::cout << "refresh_foreign_max " << foreign_max << ": against the end, the box's track at most " << worst * 1000
               << " mm off its centroid\n";
-    if (foreign_max == PerceiverOptions{}.refresh_foreign_max) {
+    if (rule) {
       EXPECT_EQ(relearnt_in_contact, 0);
       EXPECT_LT(worst, 0.008f);
     } else {

@@ -42,10 +42,11 @@
 //  - a cluster claimed by one track describes that track's object, and
 //    re-learns its model every refresh_every_frames frames if its size is
 //    still close to the model's (not the object plus a grasping hand), at
-//    most refresh_foreign_max of it lies on another track's footprint (the
-//    hand's fist merged into the spoon's cluster, its own cluster a part of
-//    the spoon), and the track is not held (a still object's cluster may be
-//    a part of it);
+//    most refresh_foreign_max of it lies on another track's dilated
+//    footprint and not on its own (not the spoon with the fist merged into
+//    its cluster, while the rest of the arm lies in a cluster of its own,
+//    which the hand's track claims), and the track is neither held (a still
+//    object's cluster may be a part of it) nor carried;
 //  - tracks in a cluster that several claim (objects in contact) keep their
 //    filter's position and their last box and categories.
 #ifndef ANCHORING_PERCEPTION_PERCEIVER_H_
@@ -82,9 +83,9 @@ struct PerceiverOptions {
   int reclassify_every_frames = 5;
   float redetect_radius_m = 0.3f;       // a track with no cluster of its own re-learns from a same-category cluster this near,
   float contact_visible = 0.4f;         // but not from a part of the hand's cluster while it shares a cluster and shows
-  float contact_support = 0.8f;         // this much of its model, this much of that matching (on its object, in contact;
-                                        // 0.4, not 0.5, since 2026-12-25: stir seed 3's spoon, under the filters' draw
-                                        // 3, showed 49% and was taken by a part that was all arm)
+                                        // (0.4, not 0.5, since 2026-12-25: stir seed 3's spoon, under the filters' draw
+                                        // 3, showed 49% of its model and was taken by a part that was all arm)
+  float contact_support = 0.8f;         // this much of its model, this much of that matching (on its object, in contact)
   int dormant_frames = 60;              // a lost track can be found again (same id) this many frames later
   int max_unclaimed_frames = 10;        // a visible track in no cluster, its footprint not above the table, for
                                         // longer is dropped (it left its object for the table or background)

@@ -299,10 +299,63 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
       if (j + 1 < h) count(p, p + w);
     }
   }
+  // Per piece: its lowest point above the table, the sum of its points'
+  // heights (for their mean), its outline (links from it to anything else:
+  // another piece, the background, the image's edge), and the sum of its
+  // bright points' chromaticities (for their mean colour).
+  const bool has_table = params.table.head<3>().squaredNorm() > 0;
+  std::vector<float> low(pieces + 1, std::numeric_limits<float>::max());
+  std::vector<float> height_sum(pieces + 1, 0.0f);
+  std::vector<int> outline(pieces + 1, 0);
+  std::vector<Eigen::Vector3f> chroma_sum(pieces + 1, Eigen::Vector3f::Zero());  // of its bright points
+  std::vector<int> bright(pieces + 1, 0);
+  if (has_table) {
+    const Eigen::Vector3f normal = params.table.head<3>();
+    for (int j = 0; j < h; ++j) {
+      for (int i = 0; i < w; ++i) {
+        const std::size_t p = static_cast<std::size_t>(j) * w + i;
+        const std::uint32_t a = piece[p];
+        if (a == 0) continue;
+        const float height = normal.dot(cloud[p].getVector3fMap()) + params.table[3];
+        low[a] = std::min(low[a], height);
+        height_sum[a] += height;
+        if (Bright(colours[p])) {
+          chroma_sum[a] += Chromaticity(colours[p]);
+          ++bright[a];
+        }
+        outline[a] += (i == 0 || piece[p - 1] != a) + (i + 1 == w || piece[p + 1] != a) +
+                      (j == 0 || piece[p - w] != a) + (j + 1 == h || piece[p + w] != a);
+      }
+    }
+  }
+  // Two objects lying side by side on the table, touching at a point (a
+  // knife whose tip lies against the cutting board): both lie flat on the
+  // table, their shared border is short against the smaller one's outline,
+  // and their mean colours differ by more than a colour edge
+  // (SegmenterOptions::side_by_side_border). Not the two ends of one object
+  // joined by a neck (a spoon's bowl and handle): those are of one colour. Such
+  // pieces are never merged, however little of that border is an edge (issue
+  // 4, 2026-12-25: on slice seeds 10, 12 and 24 the knife lay so against the
+  // board, its 1,100 points were merged into the board's piece as too small,
+  // and it had no track of its own until the hand took it with the fist).
+  auto side_by_side = [&](std::uint32_t a, std::uint32_t b, const Border& border) {
+    return has_table && std::min(size[a], size[b]) >= params.side_by_side_points &&
+           low[a] < params.standing_height_m && low[b] < params.standing_height_m &&
+           height_sum[a] < params.flat_height_m * size[a] && height_sum[b] < params.flat_height_m * size[b] &&
+           border.links < params.side_by_side_border * std::min(outline[a], outline[b]) &&
+           bright[a] > 0 && bright[b] > 0 &&
+           (chroma_sum[a] / bright[a] - chroma_sum[b] / bright[b]).norm() > params.colour_edge_threshold;
+  };
   std::vector<std::uint32_t> parent(pieces + 1);
   std::iota(parent.begin(), parent.end(), 0u);
   // Merges b into a and folds b's borders into a's.
   auto unite = [&](std::uint32_t a, std::uint32_t b) {
+    const auto shared = borders.find(std::minmax(a, b));
+    outline[a] += outline[b] - (shared == borders.end() ? 0 : 2 * shared->second.links);
+    low[a] = std::min(low[a], low[b]);
+    height_sum[a] += height_sum[b];
+    chroma_sum[a] += chroma_sum[b];
+    bright[a] += bright[b];
     parent[b] = a;
     size[a] += size[b];
     Borders merged;
@@ -319,25 +372,30 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
   // are most smoothly connected to (most border links that are not edges, then
   // most links), until none is left or none has a neighbour. Done before the
   // border test below, so that a sliver along an edge cannot chain two objects.
+  // A small piece whose every neighbour lies side by side with it stays as
+  // it is (`alone`).
+  std::vector<bool> alone(pieces + 1, false);
   for (;;) {
     std::uint32_t smallest = 0;
     for (const auto& [pair, border] : borders)
       for (std::uint32_t r : {pair.first, pair.second})
-        if (size[r] < params.min_piece_points && (smallest == 0 || size[r] < size[smallest] ||
-                                                  (size[r] == size[smallest] && r < smallest)))
+        if (size[r] < params.min_piece_points && !alone[r] &&
+            (smallest == 0 || size[r] < size[smallest] || (size[r] == size[smallest] && r < smallest)))
           smallest = r;
     if (smallest == 0) break;
     std::uint32_t best = 0;
     std::pair<int, int> best_score{-1, -1};
     for (const auto& [pair, border] : borders) {
       if (pair.first != smallest && pair.second != smallest) continue;
+      if (side_by_side(pair.first, pair.second, border)) continue;
       const std::pair<int, int> score{border.links - border.edge_links, border.links};
       if (score > best_score) {
         best_score = score;
         best = pair.first == smallest ? pair.second : pair.first;
       }
     }
-    unite(best, smallest);
+    if (best == 0) alone[smallest] = true;
+    else unite(best, smallest);
   }
   // Pieces that a line of edges does not really separate (less than
   // border_edge_fraction of their shared border is edge) belong together.
@@ -345,6 +403,7 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
     merged = false;
     for (const auto& [pair, border] : borders) {
       if (border.edge_links >= params.border_edge_fraction * border.links) continue;
+      if (side_by_side(pair.first, pair.second, border)) continue;
       if (size[pair.first] >= size[pair.second]) unite(pair.first, pair.second);
       else unite(pair.second, pair.first);
       merged = true;

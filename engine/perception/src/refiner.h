@@ -20,7 +20,11 @@
 // edge as markers, floods the rest of the cluster from them in order of edge
 // strength (a marker-controlled watershed, Beucher & Meyer 1993), and then
 // merges adjacent pieces whose shared border is mostly not an edge, and pieces
-// too small to be an object into the neighbour they share most border with.
+// too small to be an object into the neighbour they share most border with;
+// but never two flat pieces of different colours that both lie on the table
+// and touch along a border short against their outlines: two objects side by
+// side, such as a knife whose tip lies against a cutting board, which meet
+// where no edge shows.
 #ifndef ANCHORING_PERCEPTION_SRC_REFINER_H_
 #define ANCHORING_PERCEPTION_SRC_REFINER_H_
 
@@ -49,6 +53,13 @@ struct RefinerParams {
   int core_margin = 2;                  // markers are this many samples away from any edge
   float border_edge_fraction = 0.5f;    // pieces whose border is less edge than this are merged
   int min_piece_points = 375;           // grid points; smaller pieces are merged into a neighbour
+  // Two objects standing side by side (SegmenterOptions::side_by_side_border):
+  // the table's zero coefficients turn this off.
+  Eigen::Vector4f table = Eigen::Vector4f::Zero();  // n·p + d = height above the table
+  float standing_height_m = 0.012f;
+  float flat_height_m = 0.025f;
+  float side_by_side_border = 0.1f;     // of the smaller piece's outline, in links
+  int side_by_side_points = 125;        // grid points
 };
 
 /// Links shared by two adjacent pieces, and how many of them touch an edge.

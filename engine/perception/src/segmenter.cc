@@ -104,6 +104,10 @@ Segmenter::Segmenter(SegmenterOptions options) : options_(options), scratch_(std
   ANCHORING_THROW_UNLESS(o.min_edge_pixels >= 1, o.min_edge_pixels);
   ANCHORING_THROW_UNLESS(o.part_gap_m >= 0, o.part_gap_m);
   ANCHORING_THROW_UNLESS(o.border_edge_fraction >= 0 && o.border_edge_fraction <= 1, o.border_edge_fraction);
+  ANCHORING_THROW_UNLESS(o.side_by_side_border >= 0 && o.side_by_side_border <= 1, o.side_by_side_border);
+  ANCHORING_THROW_UNLESS(o.standing_height_m >= 0 && o.standing_height_m < o.flat_height_m, o.standing_height_m,
+                         o.flat_height_m);
+  ANCHORING_THROW_UNLESS(o.side_by_side_points >= 1, o.side_by_side_points);
 
   Scratch& s = *scratch_;
   const float d = static_cast<float>(o.decimation);
@@ -311,6 +315,11 @@ Result<Segmentation> Segmenter::SegmentOrganized(const Frame& frame) {
     params.min_edge_pixels = std::max(1, o.min_edge_pixels / d);
     params.border_edge_fraction = o.border_edge_fraction;
     params.min_piece_points = std::max(1, o.min_piece_points / (d * d));
+    params.table = plane;
+    params.standing_height_m = o.standing_height_m;
+    params.flat_height_m = o.flat_height_m;
+    params.side_by_side_border = o.side_by_side_border;
+    params.side_by_side_points = std::max(1, o.side_by_side_points / (d * d));
     s.euclidean_ids = s.grid_ids;
     internal::RefineClusters(params, *s.cloud, *s.normals, s.colours, s.grid_ids, s.refiner);
     internal::PartParams parts;

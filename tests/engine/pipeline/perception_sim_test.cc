@@ -129,6 +129,54 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
   EXPECT_GE(ScoreSegmentation().recall, kMinRecall);
 }
 
+// The slice scene's knife lying with its tip against the cutting board, in the
+// first frame of seeds 10, 12 and 24 (issue 4, 2026-12-25): touching at a
+// point, where no edge shows, the knife is its own cluster (the refiner's
+// side-by-side rule, SegmenterOptions::side_by_side_border), and with the
+// rule off it is merged into the board's.
+TEST(PerceptionSimTest, AKnifeAgainstTheCuttingBoardIsAnObjectOfItsOwn) {
+  constexpr int kKnife = 1, kBoard = 3;  // the slice scene's ids
+  constexpr double kMinKnifeIou = 0.5;
+  sim::Renderer renderer;
+  for (const int seed : {10, 12, 24}) {
+    Result<sim::Scenario> scenario = sim::Scenario::Make("slice", seed);
+    ASSERT_TRUE(scenario.ok()) << scenario.status();
+    const Frame f = sim::RenderScenarioFrame(*scenario, 0, 30.0, renderer);
+    ASSERT_TRUE(Touches(f, kKnife)) << "seed " << seed;
+    for (const bool rule : {true, false}) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + (rule ? ", the rule on" : ", the rule off"));
+      perception::SegmenterOptions o;
+      if (!rule) o.side_by_side_border = 0;
+      Result<perception::Segmentation> seg = perception::Segmenter(o).Segment(f);
+      ASSERT_TRUE(seg.ok()) << seg.status();
+      // Each object's cluster: the one that holds most of its pixels.
+      auto cluster_of = [&](int id) {
+        std::size_t best = seg->clusters.size();
+        int most = 0;
+        for (std::size_t c = 0; c < seg->clusters.size(); ++c) {
+          const int n = static_cast<int>(std::count_if(seg->clusters[c].begin(), seg->clusters[c].end(),
+                                                       [&](int p) { return f.truth->labels[p] == id; }));
+          if (n > most) most = n, best = c;
+        }
+        return best;
+      };
+      const std::size_t knife = cluster_of(kKnife), board = cluster_of(kBoard);
+      ASSERT_LT(knife, seg->clusters.size());
+      ASSERT_LT(board, seg->clusters.size());
+      if (!rule) {
+        EXPECT_EQ(knife, board);
+        continue;
+      }
+      ASSERT_NE(knife, board);
+      int inter = 0, with_depth = 0;
+      for (int p : seg->clusters[knife]) inter += f.truth->labels[p] == kKnife;
+      for (std::size_t i = 0; i < f.points.size(); ++i)
+        with_depth += f.truth->labels[i] == kKnife && std::isfinite(f.points[i].z());
+      EXPECT_GE(static_cast<double>(inter) / (seg->clusters[knife].size() + with_depth - inter), kMinKnifeIou);
+    }
+  }
+}
+
 // The tracker through contact (pipeline::EvaluateTracking, which says how it
 // scores): an object is kept by the track that first lay on it when that
 // track is never lost and drifts <= 1.5 cm (median). The Perceiver runs as in the

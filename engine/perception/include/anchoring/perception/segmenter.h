@@ -136,6 +136,21 @@ struct SegmenterOptions {
   /// Refinement: pieces smaller than this (full-resolution points) are merged
   /// back into the neighbour they share the longest border with.
   int min_piece_points = 1500;
+  /// Refinement: two flat pieces of at least side_by_side_points
+  /// (full-resolution points) each, lying on the table (their lowest points
+  /// within standing_height_m of it, their mean height under flat_height_m),
+  /// that share a border shorter than side_by_side_border times the smaller
+  /// one's outline and whose mean colours differ by more than
+  /// colour_edge_threshold are two objects side by side, touching at a point
+  /// (a knife's tip against a cutting board; not a spoon's bowl and handle,
+  /// of one colour): they are never merged, by the two rules above or
+  /// otherwise. Not taller pieces, such as the fist that takes
+  /// a knife from the table: the tracker follows the two as one while the
+  /// hand holds it. side_by_side_border 0 turns this off.
+  float side_by_side_border = 0.1f;
+  float standing_height_m = 0.012f;
+  float flat_height_m = 0.025f;
+  int side_by_side_points = 500;
 };
 
 /// The supporting plane: n·p + d = 0 with |n| = 1 and n pointing to the camera,

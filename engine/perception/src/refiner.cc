@@ -303,13 +303,13 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
   // heights (for their mean), its outline (links from it to anything else:
   // another piece, the background, the image's edge), and the sum of its
   // bright points' chromaticities (for their mean colour).
-  const bool has_table = params.table.head<3>().squaredNorm() > 0;
+  const bool rule_on = params.table.head<3>().squaredNorm() > 0 && params.side_by_side_border > 0;
   std::vector<float> low(pieces + 1, std::numeric_limits<float>::max());
   std::vector<float> height_sum(pieces + 1, 0.0f);
   std::vector<int> outline(pieces + 1, 0);
   std::vector<Eigen::Vector3f> chroma_sum(pieces + 1, Eigen::Vector3f::Zero());  // of its bright points
   std::vector<int> bright(pieces + 1, 0);
-  if (has_table) {
+  if (rule_on) {
     const Eigen::Vector3f normal = params.table.head<3>();
     for (int j = 0; j < h; ++j) {
       for (int i = 0; i < w; ++i) {
@@ -330,16 +330,17 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
   }
   // Two objects lying side by side on the table, touching at a point (a
   // knife whose tip lies against the cutting board): both lie flat on the
-  // table, their shared border is short against the smaller one's outline,
-  // and their mean colours differ by more than a colour edge
-  // (SegmenterOptions::side_by_side_border). Not the two ends of one object
-  // joined by a neck (a spoon's bowl and handle): those are of one colour. Such
-  // pieces are never merged, however little of that border is an edge (issue
-  // 4, 2026-12-25: on slice seeds 10, 12 and 24 the knife lay so against the
-  // board, its 1,100 points were merged into the board's piece as too small,
-  // and it had no track of its own until the hand took it with the fist).
+  // table, their shared border is short against the shorter of their
+  // outlines, and the mean chromaticities of their bright points differ by
+  // more than a colour edge (SegmenterOptions::side_by_side_border). Not the
+  // two ends of one object joined by a neck (a spoon's bowl and handle):
+  // those are of one colour. Such pieces are not merged here, however little
+  // of that border is an edge (issue 4, 2026-12-25: on slice seeds 10, 12
+  // and 24 the knife lay so against the board, its 1,100 points were merged
+  // into the board's piece as too small, and it had no track of its own
+  // until the hand took it with the fist).
   auto side_by_side = [&](std::uint32_t a, std::uint32_t b, const Border& border) {
-    return has_table && std::min(size[a], size[b]) >= params.side_by_side_points &&
+    return rule_on && std::min(size[a], size[b]) >= params.side_by_side_points &&
            low[a] < params.standing_height_m && low[b] < params.standing_height_m &&
            height_sum[a] < params.flat_height_m * size[a] && height_sum[b] < params.flat_height_m * size[b] &&
            border.links < params.side_by_side_border * std::min(outline[a], outline[b]) &&
@@ -373,7 +374,7 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
   // most links), until none is left or none has a neighbour. Done before the
   // border test below, so that a sliver along an edge cannot chain two objects.
   // A small piece whose every neighbour lies side by side with it stays as
-  // it is (`alone`).
+  // it is (`alone`), until a merge changes the pieces around it.
   std::vector<bool> alone(pieces + 1, false);
   for (;;) {
     std::uint32_t smallest = 0;
@@ -394,8 +395,12 @@ void RefineClusters(const RefinerParams& params, const pcl::PointCloud<pcl::Poin
         best = pair.first == smallest ? pair.second : pair.first;
       }
     }
-    if (best == 0) alone[smallest] = true;
-    else unite(best, smallest);
+    if (best == 0) {
+      alone[smallest] = true;
+    } else {
+      unite(best, smallest);
+      std::fill(alone.begin(), alone.end(), false);
+    }
   }
   // Pieces that a line of edges does not really separate (less than
   // border_edge_fraction of their shared border is edge) belong together.

@@ -53,12 +53,12 @@ struct RefinerParams {
   int core_margin = 2;                  // markers are this many samples away from any edge
   float border_edge_fraction = 0.5f;    // pieces whose border is less edge than this are merged
   int min_piece_points = 375;           // grid points; smaller pieces are merged into a neighbour
-  // Two objects standing side by side (SegmenterOptions::side_by_side_border):
-  // the table's zero coefficients turn this off.
+  // Two objects lying side by side (SegmenterOptions::side_by_side_border):
+  // the table's zero coefficients turn this off too.
   Eigen::Vector4f table = Eigen::Vector4f::Zero();  // n·p + d = height above the table
   float standing_height_m = 0.012f;
   float flat_height_m = 0.025f;
-  float side_by_side_border = 0.1f;     // of the smaller piece's outline, in links
+  float side_by_side_border = 0.1f;     // of the shorter outline, in links; 0 turns the rule off
   int side_by_side_points = 125;        // grid points
 };
 

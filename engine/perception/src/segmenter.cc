@@ -105,8 +105,8 @@ Segmenter::Segmenter(SegmenterOptions options) : options_(options), scratch_(std
   ANCHORING_THROW_UNLESS(o.part_gap_m >= 0, o.part_gap_m);
   ANCHORING_THROW_UNLESS(o.border_edge_fraction >= 0 && o.border_edge_fraction <= 1, o.border_edge_fraction);
   ANCHORING_THROW_UNLESS(o.side_by_side_border >= 0 && o.side_by_side_border <= 1, o.side_by_side_border);
-  ANCHORING_THROW_UNLESS(o.standing_height_m >= 0 && o.standing_height_m < o.flat_height_m, o.standing_height_m,
-                         o.flat_height_m);
+  ANCHORING_THROW_UNLESS(o.side_by_side_border == 0 || (o.standing_height_m >= 0 && o.standing_height_m < o.flat_height_m),
+                         o.standing_height_m, o.flat_height_m);
   ANCHORING_THROW_UNLESS(o.side_by_side_points >= 1, o.side_by_side_points);
 
   Scratch& s = *scratch_;

@@ -39,9 +39,10 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Whether the object's mask borders another object's (or the hand's) at a
-// similar depth: then they touch, and segmentation may rightly merge them.
-bool Touches(const Frame& f, int id) {
+// Whether the object's mask borders another object's (or the hand's; only
+// `other`'s, if given) at a similar depth: then they touch, and segmentation
+// may rightly merge them.
+bool Touches(const Frame& f, int id, int other = 0) {
   const auto& labels = f.truth->labels;
   for (int v = 1; v + 1 < f.height; ++v)
     for (int u = 1; u + 1 < f.width; ++u) {
@@ -49,7 +50,7 @@ bool Touches(const Frame& f, int id) {
       if (labels[i] != id || !std::isfinite(f.points[i].z())) continue;
       for (int d : {-1, 1, -f.width, f.width}) {
         const std::size_t j = i + d;
-        if (labels[j] != 0 && labels[j] != id && std::isfinite(f.points[j].z()) &&
+        if (labels[j] != 0 && labels[j] != id && (other == 0 || labels[j] == other) && std::isfinite(f.points[j].z()) &&
             std::abs(f.points[j].z() - f.points[i].z()) < kTouchDepthM)
           return true;
       }
@@ -136,13 +137,13 @@ TEST(PerceptionSimTest, SegmentationFindsVisibleSeparateObjects) {
 // rule off it is merged into the board's.
 TEST(PerceptionSimTest, AKnifeAgainstTheCuttingBoardIsAnObjectOfItsOwn) {
   constexpr int kKnife = 1, kBoard = 3;  // the slice scene's ids
-  constexpr double kMinKnifeIou = 0.5;
+  constexpr double kMinKnifeIou = 0.5, kMinBoardIou = 0.9;
   sim::Renderer renderer;
   for (const int seed : {10, 12, 24}) {
     Result<sim::Scenario> scenario = sim::Scenario::Make("slice", seed);
     ASSERT_TRUE(scenario.ok()) << scenario.status();
     const Frame f = sim::RenderScenarioFrame(*scenario, 0, 30.0, renderer);
-    ASSERT_TRUE(Touches(f, kKnife)) << "seed " << seed;
+    ASSERT_TRUE(Touches(f, kKnife, kBoard)) << "seed " << seed;
     for (const bool rule : {true, false}) {
       SCOPED_TRACE("seed " + std::to_string(seed) + (rule ? ", the rule on" : ", the rule off"));
       perception::SegmenterOptions o;
@@ -168,11 +169,16 @@ TEST(PerceptionSimTest, AKnifeAgainstTheCuttingBoardIsAnObjectOfItsOwn) {
         continue;
       }
       ASSERT_NE(knife, board);
-      int inter = 0, with_depth = 0;
-      for (int p : seg->clusters[knife]) inter += f.truth->labels[p] == kKnife;
-      for (std::size_t i = 0; i < f.points.size(); ++i)
-        with_depth += f.truth->labels[i] == kKnife && std::isfinite(f.points[i].z());
-      EXPECT_GE(static_cast<double>(inter) / (seg->clusters[knife].size() + with_depth - inter), kMinKnifeIou);
+      // IoU of a cluster against an object's pixels with depth.
+      auto iou = [&](std::size_t c, int id) {
+        int inter = 0, with_depth = 0;
+        for (int p : seg->clusters[c]) inter += f.truth->labels[p] == id;
+        for (std::size_t i = 0; i < f.points.size(); ++i)
+          with_depth += f.truth->labels[i] == id && std::isfinite(f.points[i].z());
+        return static_cast<double>(inter) / (seg->clusters[c].size() + with_depth - inter);
+      };
+      EXPECT_GE(iou(knife, kKnife), kMinKnifeIou);
+      EXPECT_GE(iou(board, kBoard), kMinBoardIou);  // the board is not cut up either
     }
   }
 }

@@ -139,12 +139,12 @@ struct SegmenterOptions {
   /// Refinement: two flat pieces of at least side_by_side_points
   /// (full-resolution points) each, lying on the table (their lowest points
   /// within standing_height_m of it, their mean height under flat_height_m),
-  /// that share a border shorter than side_by_side_border times the smaller
-  /// one's outline and whose mean colours differ by more than
-  /// colour_edge_threshold are two objects side by side, touching at a point
-  /// (a knife's tip against a cutting board; not a spoon's bowl and handle,
-  /// of one colour): they are never merged, by the two rules above or
-  /// otherwise. Not taller pieces, such as the fist that takes
+  /// that share a border shorter than side_by_side_border times the shorter
+  /// of their outlines and whose bright points' mean chromaticities differ
+  /// by more than colour_edge_threshold are two objects side by side,
+  /// touching at a point (a knife's tip against a cutting board; not a
+  /// spoon's bowl and handle, of one colour): neither of the two rules above
+  /// merges them (the attached-part rule, part_gap_m, still may). Not taller pieces, such as the fist that takes
   /// a knife from the table: the tracker follows the two as one while the
   /// hand holds it. side_by_side_border 0 turns this off.
   float side_by_side_border = 0.1f;

@@ -58,6 +58,21 @@ bool Touches(const Frame& f, int id, int other = 0) {
   return false;
 }
 
+// The pixels of object `id` that have depth (a glass bottle's middle has none).
+int PixelsWithDepth(const Frame& f, int id) {
+  int n = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i) n += f.truth->labels[i] == id && std::isfinite(f.points[i].z());
+  return n;
+}
+
+// IoU of a cluster against object `id`'s pixels with depth (`with_depth`,
+// PixelsWithDepth).
+double IouWithDepth(const Frame& f, const std::vector<int>& cluster, int id, int with_depth) {
+  int inter = 0;
+  for (int p : cluster) inter += f.truth->labels[p] == id;
+  return static_cast<double>(inter) / (cluster.size() + with_depth - inter);
+}
+
 struct SegmentationScore {
   double recall = 0;
   double median_centroid_error_m = 0;
@@ -86,16 +101,12 @@ SegmentationScore ScoreSegmentation() {
         if (o.projected_pixels == 0 || o.visible_pixels < 0.3 * o.projected_pixels || Touches(f, o.object_id)) continue;
         ++eligible;
         // The cluster with the best IoU against the object's visible mask,
-        // counting only pixels with depth (a glass bottle's middle has none).
-        int with_depth = 0;
-        for (std::size_t i = 0; i < f.points.size(); ++i)
-          with_depth += f.truth->labels[i] == o.object_id && std::isfinite(f.points[i].z());
+        // counting only pixels with depth.
+        const int with_depth = PixelsWithDepth(f, o.object_id);
         double best_iou = 0;
         std::size_t best = 0;
         for (std::size_t c = 0; c < seg->clusters.size(); ++c) {
-          int inter = 0;
-          for (int p : seg->clusters[c]) inter += f.truth->labels[p] == o.object_id;
-          const double iou = static_cast<double>(inter) / (seg->clusters[c].size() + with_depth - inter);
+          const double iou = IouWithDepth(f, seg->clusters[c], o.object_id, with_depth);
           if (iou > best_iou) {
             best_iou = iou;
             best = c;
@@ -169,16 +180,9 @@ TEST(PerceptionSimTest, AKnifeAgainstTheCuttingBoardIsAnObjectOfItsOwn) {
         continue;
       }
       ASSERT_NE(knife, board);
-      // IoU of a cluster against an object's pixels with depth.
-      auto iou = [&](std::size_t c, int id) {
-        int inter = 0, with_depth = 0;
-        for (int p : seg->clusters[c]) inter += f.truth->labels[p] == id;
-        for (std::size_t i = 0; i < f.points.size(); ++i)
-          with_depth += f.truth->labels[i] == id && std::isfinite(f.points[i].z());
-        return static_cast<double>(inter) / (seg->clusters[c].size() + with_depth - inter);
-      };
-      EXPECT_GE(iou(knife, kKnife), kMinKnifeIou);
-      EXPECT_GE(iou(board, kBoard), kMinBoardIou);  // the board is not cut up either
+      EXPECT_GE(IouWithDepth(f, seg->clusters[knife], kKnife, PixelsWithDepth(f, kKnife)), kMinKnifeIou);
+      // The board is not cut up either.
+      EXPECT_GE(IouWithDepth(f, seg->clusters[board], kBoard, PixelsWithDepth(f, kBoard)), kMinBoardIou);
     }
   }
 }
